@@ -84,6 +84,40 @@ def test_transform_round_trips_and_refuses_another_layout():
     assert CHANNEL_SCALING["err/q"][1] < CHANNEL_SCALING["q"][1]
 
 
+def test_axis_mixing_drives_each_axis_surfaces_together():
+    from ftfc_gym.aircraft.effectors import PAPER_SURFACES, effector
+    from ftfc_gym.envs.scaling import AXES, axis_mixing
+
+    env = gym.make(RATE, scaled={"action_scale": 0.25, "action_mixing": "axes"})
+    try:
+        assert env.action_space.shape == (len(AXES),)
+        obs, _ = env.reset(seed=0)
+        raw = env.unwrapped
+        trim = raw.trim_action()
+        t = env.get_wrapper_attr("transform")
+        # a pure roll command: ailerons antisymmetric by wing, everything else at trim
+        a = t.env_action(np.array([1.0, 0.0, 0.0]), {"trim_action": trim})
+        for i, name in enumerate(PAPER_SURFACES):
+            e = effector(name)
+            want = trim[i] + (0.25 * e.side if e.group == "aileron" else 0.0)
+            assert a[i] == pytest.approx(np.clip(want, -1, 1), abs=1e-6), name
+        a = t.env_action(np.array([0.0, -1.0, 0.5]), {"trim_action": trim})
+        groups = [effector(n).group for n in PAPER_SURFACES]
+        for i, g in enumerate(groups):
+            off = {"elevator": -0.25, "rudder": 0.125}.get(g, 0.0)
+            assert a[i] == pytest.approx(np.clip(trim[i] + off, -1, 1), abs=1e-6), g
+        env.step(np.zeros(3))
+        # the stored transform keeps the mixing, and an axis without surfaces is refused
+        back = ObservationActionTransform.from_dict(json.loads(json.dumps(t.to_dict())))
+        assert back.action_size == 3 and back.config.action_mixing == "axes"
+        with pytest.raises(ValueError, match="yaw"):
+            axis_mixing([n for n in PAPER_SURFACES if not n.startswith("rudder")])
+        with pytest.raises(ValueError, match="action_mixing"):
+            TransformConfig(action_mixing="ganged")
+    finally:
+        env.close()
+
+
 def test_scaled_keyword_is_checked():
     with pytest.raises(ValueError, match="scaled must be"):
         gym.make(RATE, scaled="yes")
@@ -222,6 +256,24 @@ def test_cli_and_api_fly_the_same_checkpoint(sac_run, tmp_path):
     record, _ = evaluate(spec, scenario="nominal", progress=False)
     cli_nmae = json.loads(out.read_text())["episodes"][0]["metrics"]["nmae_mean"]
     assert cli_nmae == record["episodes"][0]["metrics"]["nmae_mean"]
+
+
+def test_an_axis_mixed_model_flies_through_the_factory(tmp_path):
+    wrapper = [{"ftfc_gym.envs.wrappers.ScaledObservationAction": {
+        "action_scale": 0.25, "action_mixing": "axes"}}]
+    out = tmp_path / "axes"
+    train("sac", RATE, backend="sbx", scenario="random-rate", env_kwargs=SHORT, timesteps=80,
+          seed=1, out_dir=out, hyperparams={**TINY_OFF, "env_wrapper": wrapper},
+          checkpoint_every=1000, eval_every=10_000, eval_episodes=0, verbose=False)
+    env = gym.make(RATE)
+    try:
+        policy = make_policy(f"sac:{out / 'model.zip'}", env)
+        assert policy.model.action_space.shape == (3,)
+        obs, _ = env.reset(seed=0)
+        action, _ = policy.predict(obs)
+        assert action.shape == env.action_space.shape
+    finally:
+        env.close()
 
 
 def test_rl_policy_needs_no_state_in_a_plain_loop(sac_run):

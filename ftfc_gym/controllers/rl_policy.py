@@ -339,7 +339,7 @@ def load_checkpoint(algorithm: str, path: str | Path, env: Any = None) -> RLPoli
     if env is not None:
         want_obs = (_space_shape(transform.observation_space()) if transform
                     else _space_shape(env.observation_space))
-        want_act = ((len(transform.effectors),) if transform
+        want_act = ((transform.action_size,) if transform
                     else _space_shape(env.action_space))
         have_obs, have_act = _space_shape(model.observation_space), _space_shape(
             model.action_space)

@@ -11,11 +11,12 @@ the documented observation layout (:mod:`ftfc_gym.envs.layout`) and a :class:`Tr
   layout bounds onto [-1, 1]. Channels with no meaning for an inner loop
   (:data:`DROPPED_CHANNELS`: heading, position, a duplicate altitude) are dropped. No running
   statistics, so nothing but this JSON needs saving with a trained model.
-* action (``action_offset="trim"``): the network outputs ``u`` in [-1, 1]; the env receives
-  ``clip(trim + action_scale * u, -1, 1)``, where ``trim`` is the observation's
-  ``trim_action`` key (the episode's trim action, which the env publishes every step). Nothing
-  is remembered between steps, so a policy built on the transform is a pure function of the
-  observation and works under any evaluation loop.
+* action (``action_offset="trim"``): the network outputs ``u`` in [-1, 1] (one per effector,
+  or with ``action_mixing="axes"`` one per axis, mapped to the effectors by
+  :func:`axis_mixing`); the env receives ``clip(trim + action_scale * u, -1, 1)``, where
+  ``trim`` is the observation's ``trim_action`` key (the episode's trim action, which the env
+  publishes every step). Nothing is remembered between steps, so a policy built on the
+  transform is a pure function of the observation and works under any evaluation loop.
 
 The public wrapper :class:`ftfc_gym.envs.wrappers.ScaledObservationAction` applies it to an env
 (``gym.make(ID, scaled=True)`` does the same); a trained model stores :meth:`to_dict` so that
@@ -71,6 +72,37 @@ DROPPED_CHANNELS: frozenset[str] = frozenset(
     {"psi", "north", "east", "altitude_agl", "target/heading"})
 
 _ACTION_OFFSETS = ("trim", "none")
+_MIXINGS = ("none", "axes")
+AXES: tuple[str, ...] = ("roll", "pitch", "yaw")
+"""The network outputs of ``action_mixing="axes"``, in order."""
+_AXIS_OF_GROUP = {"aileron": 0, "elevator": 1, "rudder": 2}
+
+
+def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
+    """The ``(n_effectors, 3)`` matrix from (roll, pitch, yaw) network outputs to effectors.
+
+    Ailerons follow roll, with opposite signs on the two wings (``side``); elevators follow
+    pitch; rudders follow yaw; every other effector (the stabiliser, which is a slow trim
+    surface, spoilers, flaps, engines) gets zero and stays at its offset, the trim. Each row
+    has at most one non-zero entry, of magnitude one, so an axis output of 1 moves each of its
+    surfaces by ``action_scale`` of its half travel.
+
+    Raises:
+        ValueError: an axis has no effector in ``effectors``.
+    """
+    from ftfc_gym.aircraft.effectors import effector
+
+    m = np.zeros((len(effectors), len(AXES)))
+    for i, name in enumerate(effectors):
+        e = effector(name)
+        axis = _AXIS_OF_GROUP.get(e.group)
+        if axis is not None:
+            m[i, axis] = float(e.side) if e.group == "aileron" else 1.0
+    empty = [AXES[j] for j in range(len(AXES)) if not np.any(m[:, j])]
+    if empty:
+        raise ValueError(f"action_mixing='axes' needs effectors on every axis; none drive "
+                         f"{empty} among {list(effectors)}")
+    return m
 _TRIM_KEY = "trim_action"
 
 
@@ -84,16 +116,25 @@ class TransformConfig:
         action_scale: the network's authority, as a fraction of each effector's half travel
             (the env's normalised action units); in (0, 2].
         obs_clip: scaled observations are clipped to ``[-obs_clip, obs_clip]`` (> 0).
+        action_mixing: ``"none"``: one network output per action effector; ``"axes"``: three
+            outputs (roll, pitch, yaw), each driving its surfaces together (see
+            :func:`axis_mixing`): the one-elevator, one-aileron, one-rudder action of the
+            RL flight-control literature, which keeps every healthy surface of an axis
+            moving when another is stuck.
     """
 
     action_offset: str = "trim"
     action_scale: float = 0.5
     obs_clip: float = 10.0
+    action_mixing: str = "none"
 
     def __post_init__(self) -> None:
         if not isinstance(self.action_offset, str) or self.action_offset not in _ACTION_OFFSETS:
             raise ValueError(f"unknown action_offset {self.action_offset!r}; valid: "
                              f"{list(_ACTION_OFFSETS)}")
+        if not isinstance(self.action_mixing, str) or self.action_mixing not in _MIXINGS:
+            raise ValueError(f"unknown action_mixing {self.action_mixing!r}; valid: "
+                             f"{list(_MIXINGS)}")
         for name, value, low, high in (("action_scale", self.action_scale, 0.0, 2.0),
                                        ("obs_clip", self.obs_clip, 0.0, 1e6)):
             if (isinstance(value, bool) or not isinstance(value, int | float)
@@ -151,6 +192,7 @@ class ObservationActionTransform:
         self.config = config
         self._groups: list[tuple[str, np.ndarray]] | None = None
         self._inv = 1.0 / self.scales
+        self._mix = (axis_mixing(self.effectors) if config.action_mixing == "axes" else None)
 
     # -- construction and serialisation
     @classmethod
@@ -243,11 +285,17 @@ class ObservationActionTransform:
         clip = float(self.config.obs_clip)
         return spaces.Box(-clip, clip, shape=(self.size,), dtype=np.float32)
 
+    @property
+    def action_size(self) -> int:
+        """Length of the network's action vector: the number of action effectors, or 3 for
+        ``action_mixing="axes"``."""
+        return len(self.effectors) if self._mix is None else len(AXES)
+
     def action_space(self) -> Any:
-        """The network's action space: ``Box(-1, 1, (n_effectors,), float32)``."""
+        """The network's action space: ``Box(-1, 1, (action_size,), float32)``."""
         from gymnasium import spaces
 
-        return spaces.Box(-1.0, 1.0, shape=(len(self.effectors),), dtype=np.float32)
+        return spaces.Box(-1.0, 1.0, shape=(self.action_size,), dtype=np.float32)
 
     # -- the maps
     def observation(self, obs: Mapping[str, Any]) -> np.ndarray:
@@ -272,5 +320,7 @@ class ObservationActionTransform:
         if u.dtype.kind not in "fiu" or not np.all(np.isfinite(u)):
             raise ValueError(f"the network produced a non-finite action: {u}")
         u = np.clip(u, -1.0, 1.0)
+        if self._mix is not None:
+            u = u @ self._mix.T
         a = self.trim(obs) + float(self.config.action_scale) * u
         return np.clip(a, -1.0, 1.0).astype(np.float32)

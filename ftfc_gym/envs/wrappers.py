@@ -8,6 +8,7 @@ outside learner (SB3, rl-zoo3, CleanRL, ...) can use on an ftfc-gym env::
     env = ScaledObservationAction(gym.make("ftfc_gym/B747-RateTracking-v0"))
     env.observation_space   # Box(-10, 10, (n,), float32): see env.get_wrapper_attr("channels")
     env.action_space        # Box(-1, 1, (11,)): offsets from the episode's trim action
+                            # (3 with action_mixing="axes": roll, pitch, yaw)
 
 What it does, channel by channel, is documented in :mod:`ftfc_gym.envs.scaling`. rl-zoo3 names
 it in a hyperparameter file as ``env_wrapper: ftfc_gym.envs.wrappers.ScaledObservationAction``.
@@ -31,8 +32,8 @@ class ScaledObservationAction(gym.Wrapper):
 
     Args:
         env: an ftfc-gym env (anything whose ``unwrapped.layout`` is an observation layout).
-        action_offset, action_scale, obs_clip: the :class:`TransformConfig` fields (keywords so
-            that rl-zoo3's ``env_wrapper`` entries can set them).
+        action_offset, action_scale, obs_clip, action_mixing: the :class:`TransformConfig`
+            fields (keywords so that rl-zoo3's ``env_wrapper`` entries can set them).
         transform: a ready transform (e.g. read from a trained model) instead of the fields.
 
     Attributes:
@@ -41,15 +42,15 @@ class ScaledObservationAction(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, action_offset: str = "trim", action_scale: float = 0.5,
-                 obs_clip: float = 10.0, transform: ObservationActionTransform | None = None
-                 ) -> None:
+                 obs_clip: float = 10.0, action_mixing: str = "none",
+                 transform: ObservationActionTransform | None = None) -> None:
         super().__init__(env)
         layout = getattr(env.unwrapped, "layout", None)
         if layout is None:
             raise TypeError(f"ScaledObservationAction needs an ftfc-gym env (with "
                             f"unwrapped.layout), got {type(env.unwrapped).__name__}")
         if transform is None:
-            config = TransformConfig(action_offset, action_scale, obs_clip)
+            config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing)
             transform = ObservationActionTransform.from_layout(layout, config)
         self.transform = transform.bind(layout)
         self.channels = self.transform.channels
