@@ -104,7 +104,7 @@ def test_axis_mixing_drives_each_axis_surfaces_together():
         a = t.env_action(np.array([0.0, -1.0, 0.5]), {"trim_action": trim})
         groups = [effector(n).group for n in PAPER_SURFACES]
         for i, g in enumerate(groups):
-            off = {"elevator": -0.25, "rudder": 0.125}.get(g, 0.0)
+            off = {"elevator": -0.25, "stabiliser": -0.25, "rudder": 0.125}.get(g, 0.0)
             assert a[i] == pytest.approx(np.clip(trim[i] + off, -1, 1), abs=1e-6), g
         env.step(np.zeros(3))
         # the stored transform keeps the mixing, and an axis without surfaces is refused
@@ -116,6 +116,24 @@ def test_axis_mixing_drives_each_axis_surfaces_together():
             TransformConfig(action_mixing="ganged")
     finally:
         env.close()
+
+
+def test_action_expo_keeps_fine_resolution_and_full_authority():
+    from ftfc_gym.envs.layout import observation_layout
+
+    lay = observation_layout("rate")
+    t = ObservationActionTransform.from_layout(
+        lay, TransformConfig(action_scale=1.0, action_expo=0.75))
+    trim = {"trim_action": np.zeros(len(t.effectors))}
+    full = t.env_action(np.ones(t.action_size), trim)
+    np.testing.assert_allclose(full, 1.0, atol=1e-6)          # full output: full travel
+    half = t.env_action(np.full(t.action_size, 0.5), trim)
+    np.testing.assert_allclose(half, 0.25 * 0.5 + 0.75 * 0.125, atol=1e-6)
+    small = t.env_action(np.full(t.action_size, 0.01), trim)
+    np.testing.assert_allclose(small, 0.0025, rtol=1e-3)      # slope 0.25 about trim
+    for bad in (1.0, -0.1, True):
+        with pytest.raises(ValueError, match="action_expo"):
+            TransformConfig(action_expo=bad)
 
 
 def test_scaled_keyword_is_checked():

@@ -75,16 +75,17 @@ _ACTION_OFFSETS = ("trim", "none")
 _MIXINGS = ("none", "axes")
 AXES: tuple[str, ...] = ("roll", "pitch", "yaw")
 """The network outputs of ``action_mixing="axes"``, in order."""
-_AXIS_OF_GROUP = {"aileron": 0, "elevator": 1, "rudder": 2}
+_AXIS_OF_GROUP = {"aileron": 0, "elevator": 1, "stabiliser": 1, "rudder": 2}
 
 
 def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
     """The ``(n_effectors, 3)`` matrix from (roll, pitch, yaw) network outputs to effectors.
 
-    Ailerons follow roll, with opposite signs on the two wings (``side``); elevators follow
-    pitch; rudders follow yaw; every other effector (the stabiliser, which is a slow trim
-    surface, spoilers, flaps, engines) gets zero and stays at its offset, the trim. Each row
-    has at most one non-zero entry, of magnitude one, so an axis output of 1 moves each of its
+    Ailerons follow roll, with opposite signs on the two wings (``side``); elevators and the
+    stabiliser follow pitch (the stabiliser at its own, much lower, rate limit: it is the only
+    pitch effector left when the elevators float); rudders follow yaw; every other effector
+    (spoilers, flaps, engines) gets zero and stays at its offset, the trim. Each row has at
+    most one non-zero entry, of magnitude one, so an axis output of 1 moves each of its
     surfaces by ``action_scale`` of its half travel.
 
     Raises:
@@ -121,12 +122,19 @@ class TransformConfig:
             :func:`axis_mixing`): the one-elevator, one-aileron, one-rudder action of the
             RL flight-control literature, which keeps every healthy surface of an axis
             moving when another is stuck.
+        action_expo: curvature of the map from network output ``u`` to offset, in [0, 1):
+            offset = ``action_scale * ((1 - action_expo) * u + action_expo * u**3)``, the
+            "exponential" stick of radio-controlled flight. It keeps a fine resolution about
+            trim (slope ``action_scale * (1 - action_expo)``) and still reaches
+            ``action_scale`` at full output, so that a learner can hold a hard-over surface
+            without a coarse action everywhere.
     """
 
     action_offset: str = "trim"
     action_scale: float = 0.5
     obs_clip: float = 10.0
     action_mixing: str = "none"
+    action_expo: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.action_offset, str) or self.action_offset not in _ACTION_OFFSETS:
@@ -135,6 +143,10 @@ class TransformConfig:
         if not isinstance(self.action_mixing, str) or self.action_mixing not in _MIXINGS:
             raise ValueError(f"unknown action_mixing {self.action_mixing!r}; valid: "
                              f"{list(_MIXINGS)}")
+        expo = self.action_expo
+        if (isinstance(expo, bool) or not isinstance(expo, int | float)
+                or not 0.0 <= expo < 1.0):
+            raise ValueError(f"action_expo must be a number in [0, 1), got {expo!r}")
         for name, value, low, high in (("action_scale", self.action_scale, 0.0, 2.0),
                                        ("obs_clip", self.obs_clip, 0.0, 1e6)):
             if (isinstance(value, bool) or not isinstance(value, int | float)
@@ -320,6 +332,9 @@ class ObservationActionTransform:
         if u.dtype.kind not in "fiu" or not np.all(np.isfinite(u)):
             raise ValueError(f"the network produced a non-finite action: {u}")
         u = np.clip(u, -1.0, 1.0)
+        k = float(self.config.action_expo)
+        if k:
+            u = (1.0 - k) * u + k * u * u * u
         if self._mix is not None:
             u = u @ self._mix.T
         a = self.trim(obs) + float(self.config.action_scale) * u

@@ -32,8 +32,9 @@ class ScaledObservationAction(gym.Wrapper):
 
     Args:
         env: an ftfc-gym env (anything whose ``unwrapped.layout`` is an observation layout).
-        action_offset, action_scale, obs_clip, action_mixing: the :class:`TransformConfig`
-            fields (keywords so that rl-zoo3's ``env_wrapper`` entries can set them).
+        action_offset, action_scale, obs_clip, action_mixing, action_expo: the
+            :class:`TransformConfig` fields (keywords so that rl-zoo3's ``env_wrapper``
+            entries can set them).
         transform: a ready transform (e.g. read from a trained model) instead of the fields.
 
     Attributes:
@@ -42,7 +43,7 @@ class ScaledObservationAction(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, action_offset: str = "trim", action_scale: float = 0.5,
-                 obs_clip: float = 10.0, action_mixing: str = "none",
+                 obs_clip: float = 10.0, action_mixing: str = "none", action_expo: float = 0.0,
                  transform: ObservationActionTransform | None = None) -> None:
         super().__init__(env)
         layout = getattr(env.unwrapped, "layout", None)
@@ -50,7 +51,8 @@ class ScaledObservationAction(gym.Wrapper):
             raise TypeError(f"ScaledObservationAction needs an ftfc-gym env (with "
                             f"unwrapped.layout), got {type(env.unwrapped).__name__}")
         if transform is None:
-            config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing)
+            config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing,
+                                     action_expo)
             transform = ObservationActionTransform.from_layout(layout, config)
         self.transform = transform.bind(layout)
         self.channels = self.transform.channels
