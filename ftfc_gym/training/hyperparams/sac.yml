@@ -6,7 +6,9 @@
 # Every value is a project default, chosen for this benchmark (docs/rl-baselines.md); none is
 # tuned against a published result. env_wrapper is the public observation scaling and
 # trim-relative action (ftfc_gym.envs.wrappers.ScaledObservationAction); its keys are those of
-# ftfc_gym.envs.scaling.TransformConfig. At 50 Hz, gamma 0.99 looks about 2 s ahead (the rate
+# ftfc_gym.envs.scaling.TransformConfig: three outputs (roll, pitch, yaw) driving their
+# surfaces together, with a cubic "expo" (slope 0.25 about trim, full travel at full output).
+# At 50 Hz, gamma 0.99 looks about 2 s ahead (the rate
 # task's responses settle within about 2 s) and 0.995 about 4 s (attitude and manoeuvres).
 
 ftfc_gym/B747-RateTracking-v0:
@@ -16,7 +18,9 @@ ftfc_gym/B747-RateTracking-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -36,7 +40,9 @@ ftfc_gym/B747-StabiliserRunaway-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -56,7 +62,9 @@ ftfc_gym/B747-AttitudeTracking-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -76,7 +84,9 @@ ftfc_gym/B747-Manoeuvre-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -96,7 +106,9 @@ ftfc_gym/B747-ElAl1862-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000

@@ -16,7 +16,9 @@ ftfc_gym/B747-RateTracking-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -35,7 +37,9 @@ ftfc_gym/B747-StabiliserRunaway-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -54,7 +58,9 @@ ftfc_gym/B747-AttitudeTracking-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -73,7 +79,9 @@ ftfc_gym/B747-Manoeuvre-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
@@ -92,7 +100,9 @@ ftfc_gym/B747-ElAl1862-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.25
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   buffer_size: 300000
