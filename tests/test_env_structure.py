@@ -26,6 +26,21 @@ def test_flight_env_is_short():
     assert len(Path(fe.__file__).read_text().splitlines()) < 400
 
 
+def test_the_env_writes_no_jsbsim_property_itself():
+    """The plant is set up only through Plant's named methods (regression: plant_setup.py wrote
+    seeds, wind and turbulence as raw JSBSim properties)."""
+    import re
+
+    import ftfc_gym.envs as envs_pkg
+
+    offenders = []
+    for path in Path(envs_pkg.__file__).parent.glob("*.py"):
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            if re.search(r"fdm\[|\.fdm\b(?!\.run\b)|plant\[", line):
+                offenders.append(f"{path.name}:{n}: {line.strip()}")
+    assert not offenders, offenders
+
+
 def test_tasks_are_objects():
     assert TASK_OBJECTS["rate"].tracked == RATE_CHANNELS
     assert TASK_OBJECTS["attitude"].tracked == ATTITUDE_CHANNELS

@@ -35,6 +35,9 @@ from ftfc_gym.aircraft.mass import MassProperties, payload_weights_lb
 N_ENGINES = 4
 N_PAYLOAD_POINTS = 9
 _G0 = 9.80665
+# WGS84 semi-major axis (m) and first eccentricity squared (NIMA TR8350.2)
+_WGS84_A = 6378137.0
+_WGS84_E2 = 6.69437999014e-3
 
 # (field name, JSBSim property, scale to SI)
 STATE_FIELDS: tuple[tuple[str, str, float], ...] = (
@@ -414,6 +417,83 @@ class Plant:
     def named_positions(self) -> Mapping[str, float]:
         """Actual effector positions by name (physical units)."""
         return dict(zip(EFFECTOR_NAMES, self.read_positions().tolist(), strict=True))
+
+    # ----------------------------------------------------------------------------------------
+    # episode set-up: seeds, heading, steady wind, turbulence, the local frame
+    def seed(self, seed: int) -> None:
+        """Seed JSBSim's random generators (simulation and atmosphere) and switch turbulence
+        off (:meth:`set_turbulence` switches it on after the trim)."""
+        fdm = self._fdm
+        fdm["simulation/randomseed"] = float(seed)
+        fdm["atmosphere/randomseed"] = float(seed)
+        fdm["atmosphere/turb-type"] = 0.0
+
+    def _reinitialise(self) -> None:
+        fdm = self._fdm
+        fdm.set_trim_status(True)
+        try:
+            fdm.run_ic()
+        finally:
+            fdm.set_trim_status(False)
+
+    def set_heading(self, psi_rad: float) -> None:
+        """Re-initialise the trimmed plant with true heading ``psi_rad`` (rad)."""
+        if abs(psi_rad) > 1e-12:
+            self._fdm["ic/psi-true-rad"] = psi_rad % (2.0 * math.pi)
+            self._reinitialise()
+
+    def trim_in_steady_wind(self, north: float, east: float, down: float) -> None:
+        """Fly the trimmed plant into a uniform steady wind (m/s, towards north, east, down).
+
+        A uniform steady wind does not change the aerodynamics, so the trim in the air-mass
+        frame is the calm-air trim: the ground velocity is set to the air velocity plus the
+        wind, then the wind is switched on, so the air-relative state (true airspeed, alpha,
+        beta, attitude, rates) is exactly the trimmed one and the aircraft drifts with the air
+        mass. (JSBSim's ``run_ic`` resets the atmosphere's wind to the initial condition's,
+        so a wind written before the trim would silently be lost.) Nothing for calm air.
+        """
+        fdm = self._fdm
+        wind = (north / FT, east / FT, down / FT)
+        if not any(wind):
+            return
+        air = (fdm["velocities/v-north-fps"], fdm["velocities/v-east-fps"],
+               fdm["velocities/v-down-fps"])
+        for prop, v, w in zip(("ic/vn-fps", "ic/ve-fps", "ic/vd-fps"), air, wind, strict=True):
+            fdm[prop] = v + w
+        self._reinitialise()
+        for prop, w in zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps",
+                            "atmosphere/wind-down-fps"), wind, strict=True):
+            fdm[prop] = w
+        # recompute the derived values (airspeed, alpha and their rates) in the wind without
+        # integrating; twice, so the accelerations are those of the windy state
+        fdm.set_trim_status(True)
+        fdm.suspend_integration()
+        try:
+            fdm.run()
+            fdm.run()
+        finally:
+            fdm.resume_integration()
+            fdm.set_trim_status(False)
+
+    def set_turbulence(self, wind_at_20ft: float, severity: int) -> None:
+        """Switch on JSBSim's Milspec (Dryden) turbulence: the wind speed at 20 ft above
+        ground (m/s) and the MIL-F-8785C probability-of-exceedance severity index."""
+        fdm = self._fdm
+        fdm["atmosphere/turb-type"] = 3.0
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = wind_at_20ft / FT
+        fdm["atmosphere/turbulence/milspec/severity"] = float(severity)
+
+    def geodetic_origin(self, altitude_m: float, offset_ne_m: tuple[float, float] = (0.0, 0.0)
+                        ) -> tuple[float, float, float, float, float, float]:
+        """(lat0, lon0, metres per rad of latitude, metres per rad of longitude, north0,
+        east0): the local flat-earth frame of the episode, with WGS84 radii at the current
+        position and ``altitude_m``, the current position being ``offset_ne_m`` (m)."""
+        lat0, lon0 = self["position/lat-geod-rad"], self["position/long-gc-rad"]
+        s2 = math.sin(lat0) ** 2
+        m_radius = _WGS84_A * (1 - _WGS84_E2) / (1 - _WGS84_E2 * s2) ** 1.5
+        n_radius = _WGS84_A / math.sqrt(1 - _WGS84_E2 * s2)
+        return (lat0, lon0, m_radius + altitude_m, (n_radius + altitude_m) * math.cos(lat0),
+                *offset_ne_m)
 
     def trim(self, condition: str | FlightCondition | Mapping[str, Any], **kwargs: Any):
         """Trim to a flight condition and initialise the plant there; see :func:`trim.trim`."""

@@ -132,7 +132,8 @@ class Disturbances:
             bounded by :data:`MAX_HORIZONTAL_WIND_MPS` (speed) and
             :data:`MAX_VERTICAL_WIND_MPS`. The aircraft starts trimmed in it: its air-relative
             state is the calm-air trim and its ground velocity is that plus the wind, so the
-            wind shows as a drift of the ground track (:mod:`ftfc_gym.envs.plant_setup`).
+            wind shows as a drift of the ground track
+            (:meth:`ftfc_gym.aircraft.plant.Plant.trim_in_steady_wind`).
         sensor_noise: noise and bias on the observed state.
     """
 

@@ -3,7 +3,7 @@ one sweep of bound JSBSim getters, the action effectors' commands written by bou
 
 All JSBSim property names come from the plant's one table
 (:data:`~ftfc_gym.aircraft.plant.STATE_FIELDS`); north and east are computed from latitude and
-longitude in the episode's local frame (:func:`~ftfc_gym.envs.plant_setup.geodetic_origin`).
+longitude in the episode's local frame (:meth:`~ftfc_gym.aircraft.plant.Plant.geodetic_origin`).
 """
 
 from __future__ import annotations
