@@ -159,11 +159,10 @@ class IdentificationConfig:
             model with this time constant, s (> 0; at the first update it takes the residual
             at once): the trim mismatch of an uncertain plant is then in the bias before the
             first manoeuvre, instead of being loaded onto whichever term the manoeuvre
-            excites first (measured: the elevator factor swung to 0.2 on the first doublet
-            edge without it).
+            excites first.
         noise_std: standard deviation of the filtered coefficient residual (Cm, Cl, Cn) the
             estimator assumes (one or three values > 0): against the prior it sets how fast
-            the estimates move. Defaults measured on the nominal doublet with sensor noise.
+            the estimates move (project default; docs/identification.md).
         parameters: the identified parameters (of :data:`PARAMETER_NAMES`; default
             :data:`DEFAULT_PARAMETERS`); the others stay at their offline values.
         factor_limits: (min, max) of the factors the corrected model uses (0 < min < 1 <

@@ -21,13 +21,11 @@ rate of Joosten et al. (2008) and the environments' default ``control_dt``."""
 
 REFERENCE_TIME_CONSTANTS: tuple[float, float, float] = (0.3, 0.3, 0.5)
 """Time constants (roll, pitch, yaw), s, of the first-order rate response the model-based
-controllers ask for (project default: measured on the pitch-rate doublet at FC5, about twice as
-fast as the (0.5, 0.6, 1.0) s first used, with elevator rates well inside their limits)."""
+controllers ask for (project default; docs/benchmarks.md has the measurement behind it)."""
 
 Q_WEIGHT: tuple[float, float, float] = (100.0, 100.0, 100.0)
-"""Tracking weight of the MPC, (rad/s)^-2 (project default: against the allocation weights this
-leaves a rate error below 0.02 deg/s with two elevators stuck, where a weight of 1 left
-0.05 deg/s, and OSQP converges more often)."""
+"""Tracking weight of the MPC, (rad/s)^-2 (project default; docs/benchmarks.md has the
+measurement behind it)."""
 
 APPROXIMATIONS = ("frozen", "previous", "reference_model", "jacobian")
 """How ``f(x)``, ``g(x)`` are approximated along the horizon (Joosten et al. 2008, sec. 4):
@@ -63,8 +61,8 @@ class NdiMpcConfig:
     """Settings of :class:`~ftfc_gym.controllers.ndi_mpc_core.NdiMpcCore` (project defaults).
 
     These defaults are the controller ``ndi-mpc`` flies (one set: the policy adds none of its
-    own); they suit a 747 at ``T = 0.02`` s (``benchmarks/bench_qp.py`` measured them). The OSQP
-    tolerances and iteration cap default to :class:`~.qp_solver.OsqpSettings`'.
+    own), for a 747 at the default control step :data:`CONTROL_DT_S`. The OSQP tolerances and
+    iteration cap default to :class:`~.qp_solver.OsqpSettings`'.
 
     Attributes:
         horizon: prediction horizon ``N`` in samples (>= 1).
@@ -77,9 +75,9 @@ class NdiMpcConfig:
         approximation: one of :data:`APPROXIMATIONS`.
         formulation: one of :data:`FORMULATIONS`.
         eps_abs, eps_rel: OSQP tolerances (> 0).
-        max_iter: OSQP iteration cap per solve (>= 1); project default 1000, about 4-5 ms at
-            N = 10 on these machines, so a solve that hits it plus the ``short_horizon``
-            fallback stays inside T = 0.02 s.
+        max_iter: OSQP iteration cap per solve (>= 1); project default 1000, chosen so that a
+            solve that hits it plus the ``short_horizon`` fallback fits in one control step
+            (docs/benchmarks.md).
         time_limit: OSQP wall-time cap per solve, s (0 disables; project default 0). A wall-time
             cap makes results depend on machine load, so runs would not repeat bit for bit;
             set it (e.g. 5e-3, T/4) for hard real-time use.

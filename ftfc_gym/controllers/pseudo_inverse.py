@@ -19,7 +19,7 @@ _RANK_TOL = 1e-9
 
 
 def _max_abs(e: np.ndarray) -> float:
-    """``max |e|`` of a short vector (Python floats: numpy's reductions cost µs per call)."""
+    """``max |e|`` of a short vector, computed on Python floats (docs/benchmarks.md: why)."""
     return max(abs(x) for x in e.tolist())
 
 

@@ -83,8 +83,8 @@ class Observer:
         th[:] = head
         if self._noise_std is not None:
             self._add_sensor_errors(th, ref_values, rng)
-        # clipping by comparison masks, not np.maximum/np.minimum: numpy's SIMD max/min
-        # kernels slow every later JSBSim step down on AVX-512 machines, comparisons do not
+        # clipping by comparison masks, not np.maximum/np.minimum (docs/benchmarks.md: the
+        # SIMD max/min kernels slow the later JSBSim steps down)
         below, above = self._below, self._above
         np.less(th, self._lo_head, out=below)
         np.greater(th, self._hi_head, out=above)

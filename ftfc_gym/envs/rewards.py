@@ -35,10 +35,9 @@ class StepData:
 
     The env replaces the ``*_values`` lists (Python floats) every step before it evaluates the
     terms; the bound callables look them up on ``data`` at call time (never keep a list).
-    Python floats, not numpy arrays, because the terms are a few scalar operations each and
-    scalar arithmetic on numpy scalars costs several times more (measured by
-    ``ftfc-gym bench env``). The array properties return fresh float64 copies, for
-    vectorised use outside the hot path.
+    Python floats, not numpy arrays, because the terms are a few scalar operations each
+    (docs/benchmarks.md has the measurement). The array properties return fresh float64
+    copies, for vectorised use outside the hot path.
 
     Attributes:
         tracked: names of the tracked states, in the order of ``err_values``.

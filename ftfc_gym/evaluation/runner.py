@@ -54,9 +54,8 @@ TIMEOUT_BASE_S = 120.0
 """Fixed part of the default wall-time limit, s: worker start-up and imports (project
 default)."""
 TIMEOUT_PER_SIM_S = 5.0
-"""Wall seconds allowed per simulated second in the default limit (project default): 25 times
-what ``ndi-mpc``, the slowest built-in controller, needs (the 40 s stabiliser runaway took
-7.8 s of wall time, 0.2 s per simulated second, measured on a loaded 2-core machine)."""
+"""Wall seconds allowed per simulated second in the default limit (project default: a wide
+margin over what ``ndi-mpc``, the slowest built-in controller, needs; docs/benchmarks.md)."""
 
 
 def default_episode_timeout(job: EvaluationJob) -> float:
