@@ -406,7 +406,8 @@ def test_assessment_imports_no_other_ftfc_gym_subpackage():
             else:
                 continue
             for name in names:
-                if name.startswith("ftfc_gym"):
+                # ftfc_gym._config: the dependency-free config helper of the package root
+                if name.startswith("ftfc_gym") and name != "ftfc_gym._config":
                     assert name.startswith("ftfc_gym.assessment"), (path.name, name)
 
 

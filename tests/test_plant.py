@@ -35,7 +35,7 @@ def test_unknown_condition_lists_catalogue():
         get_condition("FC11")
     with pytest.raises(ValueError, match="flap_deg"):
         FlightCondition("x", 10000.0, mach=0.5, flap_deg=15.0)
-    with pytest.raises(ValueError, match="unknown flight-condition key"):
+    with pytest.raises(ValueError, match="unknown FlightCondition key"):
         FlightCondition.from_dict({"name": "x", "altitude_ft": 1000.0, "mach": 0.4, "machh": 1})
 
 

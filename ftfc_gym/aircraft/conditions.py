@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
 from ftfc_gym.aircraft.atmosphere import dynamic_pressure, mach_from_vcas
 from ftfc_gym.aircraft.geometry import FT, KT, LB, LBF, WING_AREA_M2
 
@@ -32,7 +32,7 @@ MAX_WEIGHT_LB = 833000.0
 
 
 @dataclass(frozen=True)
-class FlightCondition:
+class FlightCondition(FromDict):
     """A steady flight condition to trim at.
 
     Attributes:
@@ -125,14 +125,6 @@ class FlightCondition:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> FlightCondition:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        return strict_from_dict(cls, data, "flight-condition")
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable mapping."""
-        return dataclasses.asdict(self)
 
 
 _HEAVY = 636636.0

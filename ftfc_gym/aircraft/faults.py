@@ -34,6 +34,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from ftfc_gym._config import check_keys, strict_from_dict
 from ftfc_gym.aircraft.effectors import EFFECTORS, HYDRAULIC_SYSTEMS, Effector
 from ftfc_gym.aircraft.geometry import WING_PANEL_Y_FRACTION
 
@@ -505,17 +506,8 @@ def fault_from_dict(data: Mapping[str, Any]) -> Fault:
     kind = data.get("type")
     if kind not in FAULT_TYPES:
         raise ValueError(f"unknown fault type {kind!r}; valid types: {', '.join(FAULT_TYPES)}")
-    cls = FAULT_TYPES[kind]
-    fields = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(data) - set(fields) - {"type"})
-    if unknown:
-        raise ValueError(f"{kind}: unknown keys {unknown}; valid keys: {['type', *fields]}")
-    missing = [f.name for f in dataclasses.fields(cls) if f.name not in data
-               and f.default is dataclasses.MISSING]
-    if missing:
-        raise ValueError(f"{kind}: missing keys {missing}; valid keys: {['type', *fields]}")
     kwargs = {k: _tuple(v) for k, v in data.items() if k != "type"}
-    return cls(**kwargs)
+    return strict_from_dict(FAULT_TYPES[kind], kwargs, what=f"{kind} fault")
 
 
 # ------------------------------------------------------------------------------------------
@@ -578,9 +570,7 @@ class FaultSchedule:
         if not isinstance(data, Mapping):
             raise ValueError(f"a fault schedule must be a mapping {{'faults': [...]}}, "
                              f"got {data!r}")
-        unknown = sorted(set(data) - {"faults"})
-        if unknown:
-            raise ValueError(f"unknown fault-schedule keys {unknown}; valid keys: ['faults']")
+        check_keys(data, ("faults",), "fault-schedule")
         items = data.get("faults", [])
         if not isinstance(items, list | tuple):
             raise ValueError(f"fault schedule 'faults' must be a list, got {items!r}")

@@ -22,7 +22,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
 from ftfc_gym.aircraft.fdi_report import FdiReport
 
 FdiMode = Literal["oracle", "delayed", "none"]
@@ -30,7 +30,7 @@ FDI_MODES: tuple[str, ...] = ("oracle", "delayed", "none")
 
 
 @dataclass(frozen=True)
-class FdiConfig:
+class FdiConfig(FromDict):
     """Configuration of the FDI model.
 
     Attributes:
@@ -50,14 +50,6 @@ class FdiConfig:
                 or lat < 0.0):
             raise ValueError(f"FDI latency_s={lat!r} is invalid; give a finite delay >= 0 s")
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> FdiConfig:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        return strict_from_dict(cls, data, "FDI")
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable mapping."""
-        return dataclasses.asdict(self)
 
 
 def _same_content(a: FdiReport, b: FdiReport) -> bool:

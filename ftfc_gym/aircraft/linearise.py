@@ -41,11 +41,10 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
 from ftfc_gym.aircraft.conditions import FlightCondition
 from ftfc_gym.aircraft.effectors import PAPER_SURFACES, effector
 from ftfc_gym.aircraft.geometry import FT
@@ -72,7 +71,7 @@ _MAX_PASSES = 20
 
 
 @dataclass(frozen=True)
-class FiniteDifferenceSteps:
+class FiniteDifferenceSteps(FromDict):
     """Perturbation sizes of the central differences (project defaults).
 
     Attributes:
@@ -93,11 +92,6 @@ class FiniteDifferenceSteps:
             if not (isinstance(v, float | int) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f"finite-difference step {f.name}={v!r} must be a positive "
                                  "finite number")
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> FiniteDifferenceSteps:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        return strict_from_dict(cls, data, "finite-difference step")
 
     def state_steps(self) -> np.ndarray:
         """Steps in :data:`STATE_NAMES` order."""

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
 from ftfc_gym.aircraft.geometry import CG_REF_IN, CHORD_FT
 
 __all__ = [
@@ -111,7 +111,7 @@ def _check_factor(name: str, value: Any) -> float:
 
 
 @dataclass(frozen=True)
-class AeroUncertainty:
+class AeroUncertainty(FromDict):
     """How the plant's aerodynamics differ from the tables, per episode.
 
     Attributes:
@@ -179,14 +179,6 @@ class AeroUncertainty:
         return {"bound": self.bound, "derivatives": list(self.derivatives),
                 "factors": dict(self.factors), "cg_shift_mac": self.cg_shift_mac,
                 "stall_alpha_deg": self.stall_alpha_deg, "name": self.name}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> AeroUncertainty:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        d = dict(data)
-        if "derivatives" in d and not isinstance(d["derivatives"], str):
-            d["derivatives"] = tuple(d["derivatives"])
-        return strict_from_dict(cls, d)
 
 
 @dataclass(frozen=True)

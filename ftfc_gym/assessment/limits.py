@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from ftfc_gym._config import strict_from_dict
 from ftfc_gym.assessment.units import FT
 
 __all__ = [
@@ -90,14 +91,10 @@ class AssessmentLimits:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> AssessmentLimits:
         """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones."""
-        valid = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(valid))
-        if unknown:
-            raise ValueError(f"unknown AssessmentLimits key(s) {unknown}; valid keys: {valid}")
-        kwargs = dict(data)
-        if "effector_limits" in kwargs:
-            kwargs["effector_limits"] = {k: tuple(v) for k, v in kwargs["effector_limits"].items()}
-        return cls(**kwargs)
+        if isinstance(data, Mapping) and isinstance(data.get("effector_limits"), Mapping):
+            data = {**data, "effector_limits": {k: tuple(v) for k, v
+                                                in data["effector_limits"].items()}}
+        return strict_from_dict(cls, data)
 
 
 #: Parameters a criterion may name in ``limit_from``, with the unit used to display them.

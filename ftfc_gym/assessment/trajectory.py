@@ -58,6 +58,8 @@ from typing import Any
 
 import numpy as np
 
+from ftfc_gym._config import check_keys
+
 __all__ = [
     "CMD_PREFIX",
     "ERR_PREFIX",
@@ -142,16 +144,10 @@ class Event:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Event:
         """Inverse of :meth:`to_dict`; unknown keys raise :class:`TrajectoryError`."""
-        _reject_unknown(data, ("time_s", "kind", "description"), "event")
+        check_keys(data, ("time_s", "kind", "description"), "event", TrajectoryError)
         if "time_s" not in data or "kind" not in data:
             raise TrajectoryError(f"event needs 'time_s' and 'kind'; got keys {sorted(data)}")
         return cls(float(data["time_s"]), str(data["kind"]), str(data.get("description", "")))
-
-
-def _reject_unknown(data: Mapping[str, Any], valid: tuple[str, ...], what: str) -> None:
-    unknown = sorted(set(data) - set(valid))
-    if unknown:
-        raise TrajectoryError(f"unknown {what} key(s) {unknown}; valid keys: {list(valid)}")
 
 
 def _frozen_array(values: Any, what: str) -> np.ndarray:
@@ -362,7 +358,7 @@ class Trajectory:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Trajectory:
         """Inverse of :meth:`to_dict` (``None`` samples become NaN); unknown keys are errors."""
-        _reject_unknown(data, ("time", "channels", "events", "meta"), "trajectory")
+        check_keys(data, ("time", "channels", "events", "meta"), "trajectory", TrajectoryError)
         if "time" not in data or "channels" not in data:
             raise TrajectoryError(
                 f"trajectory dict needs 'time' and 'channels'; got keys {sorted(data)}"

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import checked_kwargs
+from ftfc_gym._config import coerce_config
 from ftfc_gym.aircraft.effectors import stabiliser_rate_limit
 from ftfc_gym.aircraft.geometry import KT
 from ftfc_gym.guidance import AttitudeToRatesConfig
@@ -43,6 +43,12 @@ from .ndi_mpc_policy import (
 )
 from .observation import ObservationReader
 from .pseudo_inverse import pseudo_inverse_allocate
+from .rate_loop_settings import (
+    check_integral,
+    check_weight_lb,
+    positive_triple,
+    rate_loop_config_from_dict,
+)
 from .rate_model import finite_difference_jacobian
 from .rate_reference import (
     ATTITUDE_LOOP,
@@ -51,7 +57,6 @@ from .rate_reference import (
     CommandFilter,
     RateIntegral,
     RateReferenceSource,
-    attitude_loop_config,
     first_order_horizon,
 )
 
@@ -62,36 +67,6 @@ __all__ = [
     "NdiPinvPolicy",
     "ZeroPolicy",
 ]
-
-
-def _from_dict(cls: Any, data: Mapping[str, Any]) -> Any:
-    kwargs = checked_kwargs(cls, data)
-    if "attitude" in kwargs:
-        kwargs["attitude"] = attitude_loop_config(kwargs["attitude"])
-    return cls(**kwargs)
-
-
-def _coerce(cls: Any, config: Any) -> Any:
-    if config is None:
-        return cls()
-    if isinstance(config, cls):
-        return config
-    if isinstance(config, Mapping):
-        return cls.from_dict(config)
-    raise TypeError(f"config must be None, a mapping or {cls.__name__}, got "
-                    f"{type(config).__name__}")
-
-
-def _positive_triple(name: str, value: Any) -> tuple[float, float, float]:
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
-        raise ValueError(f"{name} must be 3 positive values (roll, pitch, yaw), got {value!r}")
-    return tuple(float(x) for x in arr)  # type: ignore[return-value]
-
-
-def _check_weight(value: float | None) -> None:
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise ValueError(f"weight_lb must be a positive weight in lb or None, got {value!r}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -158,27 +133,24 @@ class NdiPinvConfig:
     weight_lb: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "reference_time_constants", _positive_triple(
+        object.__setattr__(self, "reference_time_constants", positive_triple(
             "reference_time_constants", self.reference_time_constants))
-        object.__setattr__(self, "accel_limit", _positive_triple("accel_limit",
-                                                                 self.accel_limit))
-        for name in ("integral_gain", "integral_limit_deg_s"):
-            val = getattr(self, name)
-            if not (math.isfinite(val) and val >= 0.0) or (name.endswith("deg_s") and val == 0):
-                raise ValueError(f"{name} must be {'> 0' if name.endswith('deg_s') else '>= 0'}"
-                                 f", got {val!r}")
+        object.__setattr__(self, "accel_limit", positive_triple("accel_limit",
+                                                                self.accel_limit))
+        check_integral(self.integral_gain, self.integral_limit_deg_s)
         w = np.atleast_1d(np.asarray(self.weights, dtype=float))
         if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w <= 0.0):
             raise ValueError(f"weights must be positive (scalar or per surface), got "
                              f"{self.weights!r}")
         if not isinstance(self.weights, (int, float)):
             object.__setattr__(self, "weights", tuple(float(x) for x in w))
-        _check_weight(self.weight_lb)
+        check_weight_lb(self.weight_lb)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> NdiPinvConfig:
-        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones."""
-        return _from_dict(cls, data)
+        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones;
+        ``attitude`` may be a mapping overriding some of ``ATTITUDE_LOOP``'s fields."""
+        return rate_loop_config_from_dict(cls, data)
 
 
 class _NdiPinvController:
@@ -237,7 +209,7 @@ class NdiPinvPolicy(DelegatingPolicy):
     @classmethod
     def from_env(cls, env: Any, config: Any = None) -> NdiPinvPolicy:
         """Build for an environment; ``config``: ``None``, :class:`NdiPinvConfig` or mapping."""
-        cfg = _coerce(NdiPinvConfig, config)
+        cfg = coerce_config(NdiPinvConfig, config)
         layout, dt, n = env_inputs(env, CONTROL_DT_S)
         return cls(cfg, lambda: ObservationReader(layout, dt), n)
 
@@ -270,19 +242,20 @@ class ConventionalConfig:
     weight_lb: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "bandwidth", _positive_triple("bandwidth", self.bandwidth))
+        object.__setattr__(self, "bandwidth", positive_triple("bandwidth", self.bandwidth))
         for name, low_ok in (("damping", False), ("derivative_time", True),
                              ("derivative_filter", False), ("trim_gain", True)):
             val = getattr(self, name)
             ok = math.isfinite(val) and (val >= 0.0 if low_ok else val > 0.0)
             if not ok:
                 raise ValueError(f"{name} must be {'>= 0' if low_ok else '> 0'}, got {val!r}")
-        _check_weight(self.weight_lb)
+        check_weight_lb(self.weight_lb)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> ConventionalConfig:
-        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones."""
-        return _from_dict(cls, data)
+        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones;
+        ``attitude`` may be a mapping overriding some of ``ATTITUDE_LOOP``'s fields."""
+        return rate_loop_config_from_dict(cls, data)
 
 
 class _ConventionalController:
@@ -389,6 +362,6 @@ class ConventionalPolicy(DelegatingPolicy):
     def from_env(cls, env: Any, config: Any = None) -> ConventionalPolicy:
         """Build for an environment; ``config``: ``None``, :class:`ConventionalConfig` or a
         mapping."""
-        cfg = _coerce(ConventionalConfig, config)
+        cfg = coerce_config(ConventionalConfig, config)
         layout, dt, n = env_inputs(env, CONTROL_DT_S)
         return cls(cfg, lambda: ObservationReader(layout, dt), n)

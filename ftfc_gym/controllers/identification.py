@@ -66,13 +66,13 @@ Units: coefficients dimensionless; factors dimensionless; time s.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict, coerce_config
 from ftfc_gym.aircraft.aero_model import SCHEDULE_NAMES
 from ftfc_gym.aircraft.effectors import Effector
 from ftfc_gym.aircraft.geometry import CHORD_M, WINGSPAN_M
@@ -122,7 +122,7 @@ def _triple(name: str, value: Any) -> tuple[float, float, float]:
 
 
 @dataclass(frozen=True)
-class IdentificationConfig:
+class IdentificationConfig(FromDict):
     """Settings of the online identification (project defaults).
 
     Attributes:
@@ -218,25 +218,9 @@ class IdentificationConfig:
             raise ValueError(f"warmup_s must be >= 0 s, got {self.warmup_s!r}")
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> IdentificationConfig:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        d = dict(data)
-        for k in ("parameters", "factor_limits"):
-            if k in d and not isinstance(d[k], str):
-                d[k] = tuple(d[k])
-        return strict_from_dict(cls, d)
-
-    @classmethod
     def coerce(cls, config: Any) -> IdentificationConfig:
         """``None`` (defaults), an :class:`IdentificationConfig` or a mapping."""
-        if config is None:
-            return cls()
-        if isinstance(config, cls):
-            return config
-        if isinstance(config, Mapping):
-            return cls.from_dict(config)
-        raise TypeError(f"identification config must be None, a mapping or an "
-                        f"IdentificationConfig, got {type(config).__name__}")
+        return coerce_config(cls, config, "identification config")
 
 
 class StateVariableFilter:

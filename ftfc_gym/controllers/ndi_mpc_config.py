@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
 
 from .qp_solver import OsqpSettings
 
@@ -57,7 +56,7 @@ def _freeze(value: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class NdiMpcConfig:
+class NdiMpcConfig(FromDict):
     """Settings of :class:`~ftfc_gym.controllers.ndi_mpc_core.NdiMpcCore` (project defaults).
 
     These defaults are the controller ``ndi-mpc`` flies (one set: the policy adds none of its
@@ -171,15 +170,6 @@ class NdiMpcConfig:
                 f"reference_time_constants must be 3 positive values (s), "
                 f"got {self.reference_time_constants!r}"
             )
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> NdiMpcConfig:
-        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones."""
-        return strict_from_dict(cls, data)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain mapping of the settings (round-trips through :meth:`from_dict`)."""
-        return asdict(self)
 
     @property
     def q_matrix(self) -> np.ndarray:

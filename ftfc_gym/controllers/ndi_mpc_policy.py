@@ -37,6 +37,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ftfc_gym._config import coerce_config
 from ftfc_gym.aircraft.effectors import Effector, stabiliser_rate_limit
 from ftfc_gym.aircraft.fdi_report import FdiReport
 from ftfc_gym.aircraft.geometry import KT, WING_AREA_M2
@@ -48,6 +49,12 @@ from .fallback import Fallback
 from .ndi_mpc_config import NdiMpcConfig
 from .ndi_mpc_core import Diagnostics, NdiMpcCore
 from .observation import MODEL_STATES, Measured, ObservationReader, estimate_weight_lb, layout_of
+from .rate_loop_settings import (
+    check_integral,
+    check_weight_lb,
+    positive_triple,
+    rate_loop_config_from_dict,
+)
 from .rate_reference import (
     ATTITUDE_LOOP,
     INTEGRAL_GAIN,
@@ -55,7 +62,6 @@ from .rate_reference import (
     CommandFilter,
     RateIntegral,
     RateReferenceSource,
-    attitude_loop_config,
     first_order_horizon,
 )
 
@@ -174,20 +180,10 @@ class NdiMpcPolicyConfig:
         if self.reference_shaping not in REFERENCE_SHAPING:
             raise ValueError(f"unknown reference_shaping {self.reference_shaping!r}; valid "
                              f"choices: {', '.join(REFERENCE_SHAPING)}")
-        acc = np.asarray(self.accel_limit, dtype=float).reshape(-1)
-        if acc.shape != (3,) or not np.all(np.isfinite(acc)) or np.any(acc <= 0.0):
-            raise ValueError(f"accel_limit must be 3 positive values (rad/s^2), got "
-                             f"{self.accel_limit!r}")
-        object.__setattr__(self, "accel_limit", tuple(float(a) for a in acc))
-        if not (math.isfinite(self.integral_gain) and self.integral_gain >= 0.0):
-            raise ValueError(f"integral_gain must be >= 0 (1/s), got {self.integral_gain!r}")
-        if not (math.isfinite(self.integral_limit_deg_s) and self.integral_limit_deg_s > 0.0):
-            raise ValueError(f"integral_limit_deg_s must be > 0, got "
-                             f"{self.integral_limit_deg_s!r}")
-        if self.weight_lb is not None and not (math.isfinite(self.weight_lb)
-                                               and self.weight_lb > 0):
-            raise ValueError(f"weight_lb must be a positive weight in lb or None, got "
-                             f"{self.weight_lb!r}")
+        object.__setattr__(self, "accel_limit", positive_triple("accel_limit",
+                                                                self.accel_limit))
+        check_integral(self.integral_gain, self.integral_limit_deg_s)
+        check_weight_lb(self.weight_lb)
         if not math.isfinite(self.flap_deg) or not 0.0 <= self.flap_deg <= 30.0:
             raise ValueError(f"flap_deg must lie in [0, 30] deg, got {self.flap_deg!r}")
         if (isinstance(self.diagnostics_size, bool) or not isinstance(self.diagnostics_size, int)
@@ -206,30 +202,20 @@ class NdiMpcPolicyConfig:
         if unknown:
             raise ValueError(f"unknown NdiMpcPolicyConfig key(s) {unknown}; valid keys: "
                              f"{', '.join(own + core)}")
-        kwargs = {k: v for k, v in data.items() if k in own and k not in ("mpc", "attitude")}
+        kwargs = {k: v for k, v in data.items() if k in own}
         mpc = data.get("mpc", {})
-        if isinstance(mpc, Mapping):
-            base = NdiMpcConfig().to_dict()  # the defaults, then the given keys
-            base.update(mpc)
-            base.update({k: v for k, v in data.items() if k in core})
-            mpc = NdiMpcConfig.from_dict(base)
-        att = attitude_loop_config(data.get("attitude"))
-        return cls(mpc=mpc, attitude=att, **kwargs)
+        if isinstance(mpc, Mapping):  # the given keys over the defaults, top-level ones last
+            kwargs["mpc"] = NdiMpcConfig.from_dict(
+                {**mpc, **{k: v for k, v in data.items() if k in core}})
+        return rate_loop_config_from_dict(cls, kwargs)
 
     @classmethod
     def coerce(cls, config: Any) -> NdiMpcPolicyConfig:
         """Accept ``None``, an :class:`NdiMpcPolicyConfig`, an :class:`NdiMpcConfig` or a
         mapping (see :meth:`from_dict`)."""
-        if config is None:
-            return cls()
-        if isinstance(config, cls):
-            return config
         if isinstance(config, NdiMpcConfig):
             return cls(mpc=config)
-        if isinstance(config, Mapping):
-            return cls.from_dict(config)
-        raise TypeError(f"config must be None, a mapping, NdiMpcConfig or NdiMpcPolicyConfig, "
-                        f"got {type(config).__name__}")
+        return coerce_config(cls, config)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ftfc_gym.envs._config import choice, from_dict
+from ftfc_gym._config import FromDict, choice
 from ftfc_gym.envs.layout import STATE_CHANNELS
 
 _DEG = math.pi / 180.0
@@ -81,7 +81,7 @@ def _real(name: str, value: Any, low: float, high: float) -> float:
 
 
 @dataclass(frozen=True)
-class SensorNoise:
+class SensorNoise(FromDict):
     """Gaussian sensor noise and per-episode bias on the observed state.
 
     Attributes:
@@ -116,14 +116,9 @@ class SensorNoise:
         return (np.array([n[c] for c in STATE_CHANNELS]) * self.scale,
                 np.array([b[c] for c in STATE_CHANNELS]) * self.scale)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> SensorNoise:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        return from_dict(cls, data)
-
 
 @dataclass(frozen=True)
-class Disturbances:
+class Disturbances(FromDict):
     """Atmospheric disturbances and sensor errors of a scenario.
 
     Attributes:
@@ -165,11 +160,6 @@ class Disturbances:
         """True if turbulence or wind is on."""
         return self.turbulence != "none" or any(
             (self.wind_north, self.wind_east, self.wind_down))
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Disturbances:
-        """Build from a mapping; ``sensor_noise`` may be a bool or a mapping."""
-        return from_dict(cls, data)
 
 
 def resolve_disturbances(spec: Any) -> Disturbances:

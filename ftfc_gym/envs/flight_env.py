@@ -29,6 +29,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ftfc_gym._config import choice
 from ftfc_gym.aircraft.effectors import Effector, resolve_effector_set
 from ftfc_gym.aircraft.fdi_report import FdiReport
 from ftfc_gym.aircraft.plant import Plant
@@ -37,7 +38,6 @@ from ftfc_gym.aircraft.uncertainty import AeroPerturbation, draw_and_apply, reso
 from ftfc_gym.assessment.limits import AssessmentLimits
 from ftfc_gym.assessment.metrics import summary_metrics
 from ftfc_gym.assessment.trajectory import Event, Trajectory
-from ftfc_gym.envs._config import choice
 from ftfc_gym.envs.disturbances import SensorNoise
 from ftfc_gym.envs.fault_timeline import FdiTracker, start_failures
 from ftfc_gym.envs.keywords import (

@@ -13,7 +13,7 @@ import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from ftfc_gym.envs._config import choice
+from ftfc_gym._config import choice
 from ftfc_gym.envs.disturbances import (
     TURBULENCE_PRESETS,
     Disturbances,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ftfc_gym.envs._config import from_dict, from_typed_dict
+from ftfc_gym._config import from_typed_dict
 from ftfc_gym.envs.layout import STATE_CHANNELS
 
 _DEG = math.pi / 180.0
@@ -236,4 +236,4 @@ def resolve_reward(spec: Sequence[Any] | None) -> tuple[RewardTerm, ...]:
 
 __all__ = ["DEFAULT_ERROR_SCALES", "DEFAULT_REWARD", "REWARD_TERMS", "ControlEffort",
            "ControlRate", "RewardTerm", "StatePenalty", "StepData", "Survival", "TrackingError",
-           "from_dict", "resolve_reward", "reward_term_from_dict"]
+           "resolve_reward", "reward_term_from_dict"]

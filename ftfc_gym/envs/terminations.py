@@ -16,10 +16,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ftfc_gym._config import from_typed_dict
 from ftfc_gym.aircraft.conditions import MACH_RANGE, VCAS_RANGE_KTS
 from ftfc_gym.aircraft.geometry import KT
 from ftfc_gym.aircraft.stall import stall_alpha_rad
-from ftfc_gym.envs._config import from_typed_dict
 from ftfc_gym.envs.layout import STATE_CHANNELS
 from ftfc_gym.envs.rewards import StepData
 

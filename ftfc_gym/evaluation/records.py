@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from ftfc_gym._config import FromDict
 from ftfc_gym.assessment import CriterionResult, Report, Trajectory
 
 __all__ = ["EPISODE_KEYS", "FAILURE_KINDS", "EpisodeRecord", "EvaluationJob", "FailedEpisode",
@@ -31,7 +32,6 @@ EPISODE_KEYS: tuple[str, ...] = ("seed", "terminated", "truncated", "length_s", 
 #: killer) and ``timeout`` (the episode ran past its wall-time limit and was stopped).
 FAILURE_KINDS: tuple[str, ...] = ("error", "crashed", "timeout")
 
-_JOB_KEYS = ("policy", "env_id", "scenario", "seed", "env_kwargs", "policy_config")
 
 
 def _canonical(value: Any) -> str:
@@ -39,7 +39,7 @@ def _canonical(value: Any) -> str:
 
 
 @dataclass(frozen=True)
-class EvaluationJob:
+class EvaluationJob(FromDict):
     """One episode to fly.
 
     Attributes:
@@ -87,15 +87,6 @@ class EvaluationJob:
                 "seed": self.seed, "env_kwargs": dict(self.env_kwargs),
                 "policy_config": None if self.policy_config is None else
                 dict(self.policy_config)}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> EvaluationJob:
-        """Inverse of :meth:`to_dict`; unknown keys raise naming the valid ones."""
-        unknown = sorted(set(data) - set(_JOB_KEYS))
-        if unknown:
-            raise ValueError(f"unknown EvaluationJob key(s) {unknown}; valid keys: "
-                             f"{list(_JOB_KEYS)}")
-        return cls(**dict(data))
 
     def key(self, version: str = "") -> str:
         """A stable hash of the job (and ``version``), the name of its result file."""

@@ -19,19 +19,19 @@ are finally saturated to configurable limits.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from ftfc_gym._config import FromDict
 
 from ._common import (
     G0,
     check_finite,
     check_positive,
     clip,
-    dataclass_from_dict,
     deg,
     wrap_pi,
 )
@@ -94,7 +94,7 @@ def coordinated_turn_yaw_rate(phi: float, theta: float, vtas: float, g: float = 
 
 
 @dataclass(frozen=True)
-class AttitudeToRatesConfig:
+class AttitudeToRatesConfig(FromDict):
     """Gains and limits of the attitude -> body-rate inversion.
 
     Project defaults for the 747-100/200: attitude bandwidths of 0.8 rad/s in roll and pitch
@@ -133,11 +133,6 @@ class AttitudeToRatesConfig:
         check_positive("max_turn_bank", self.max_turn_bank)
         if self.max_turn_bank >= math.pi / 2:
             raise ValueError(f"max_turn_bank must be < pi/2 rad, got {self.max_turn_bank}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> AttitudeToRatesConfig:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 class AttitudeToRates:

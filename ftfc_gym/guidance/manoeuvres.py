@@ -20,7 +20,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ._common import check_finite, check_nonnegative, check_positive, dataclass_from_dict, wrap_pi
+from ftfc_gym._config import FromDict, from_typed_dict
+
+from ._common import check_finite, check_nonnegative, check_positive, wrap_pi
 from .kinematics import AttitudeToRates, AttitudeToRatesConfig
 from .outer_loops import (
     AirspeedKey,
@@ -41,7 +43,7 @@ _DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
-class InitialCondition:
+class InitialCondition(FromDict):
     """The condition a manoeuvre starts from: altitude (m MSL), heading (rad), airspeed (m/s,
     of the kind the autothrottle holds)."""
 
@@ -53,11 +55,6 @@ class InitialCondition:
         check_finite("altitude_m", self.altitude_m)
         check_finite("heading_rad", self.heading_rad)
         check_positive("airspeed_m_s", self.airspeed_m_s)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> InitialCondition:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
     @classmethod
     def from_state(cls, state: StateLike, airspeed_key: AirspeedKey = "vcas") -> InitialCondition:
@@ -116,7 +113,7 @@ def _check_one_of(cls: str, delta: float | None, target: float | None, names: st
 
 
 @dataclass(frozen=True)
-class AltitudeChange:
+class AltitudeChange(FromDict):
     """Change altitude by ``delta_m`` or to ``target_altitude_m`` (m) at ``start_s`` (s),
     holding the initial heading and ``airspeed_m_s`` (None: the initial airspeed)."""
 
@@ -136,11 +133,6 @@ class AltitudeChange:
         check_nonnegative("start_s", self.start_s)
         if self.airspeed_m_s is not None:
             check_positive("airspeed_m_s", self.airspeed_m_s)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> AltitudeChange:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
     def anchored(self, state: StateLike, airspeed_key: AirspeedKey = "vcas") -> AltitudeChange:
         """A copy carrying the initial condition read from ``state``."""
@@ -162,7 +154,7 @@ class AltitudeChange:
 
 
 @dataclass(frozen=True)
-class HeadingChange:
+class HeadingChange(FromDict):
     """Change heading by ``delta_rad`` or to ``target_heading_rad`` (rad) at ``start_s`` (s),
     holding the initial altitude and ``airspeed_m_s`` (None: the initial airspeed)."""
 
@@ -190,11 +182,6 @@ class HeadingChange:
         if self.airspeed_m_s is not None:
             check_positive("airspeed_m_s", self.airspeed_m_s)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> HeadingChange:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
-
     def anchored(self, state: StateLike, airspeed_key: AirspeedKey = "vcas") -> HeadingChange:
         """A copy carrying the initial condition read from ``state``."""
         return dataclasses.replace(self, initial=InitialCondition.from_state(state, airspeed_key))
@@ -215,7 +202,7 @@ class HeadingChange:
 
 
 @dataclass(frozen=True)
-class ApproachStart:
+class ApproachStart(FromDict):
     """Where an approach starts relative to the runway: ``distance_m`` before the threshold,
     ``lateral_m`` right of the extended centreline, ``height_offset_m`` above the glide path,
     ``heading_offset_rad`` from the runway course. Project default: 15 km out (a typical final
@@ -231,14 +218,9 @@ class ApproachStart:
         for name in ("lateral_m", "height_offset_m", "heading_offset_rad"):
             check_finite(name, getattr(self, name))
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> ApproachStart:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
-
 
 @dataclass(frozen=True)
-class Approach:
+class Approach(FromDict):
     """A straight-in approach on a ``glide_path_deg`` path to ``runway``.
 
     ``approach_speed_m_s`` None holds the initial airspeed. ``start`` says where an environment
@@ -257,11 +239,6 @@ class Approach:
             raise ValueError(f"glide_path_deg must be < 10 deg, got {self.glide_path_deg}")
         if self.approach_speed_m_s is not None:
             check_positive("approach_speed_m_s", self.approach_speed_m_s)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Approach:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
     @property
     def glide_path_rad(self) -> float:
@@ -321,14 +298,8 @@ _MANOEUVRES: dict[str, type] = {
 def manoeuvre_from_dict(data: Mapping[str, Any]) -> Manoeuvre:
     """Build a manoeuvre from ``{"type": <name>, **fields}``; types: altitude_change,
     heading_change, approach."""
-    if not isinstance(data, Mapping) or "type" not in data:
-        raise ValueError(
-            f"a manoeuvre mapping needs a 'type' key; valid types: {sorted(_MANOEUVRES)}"
-        )
-    kind = data["type"]
-    if kind not in _MANOEUVRES:
-        raise ValueError(f"unknown manoeuvre type {kind!r}; valid types: {sorted(_MANOEUVRES)}")
-    return _MANOEUVRES[kind].from_dict({k: v for k, v in data.items() if k != "type"})
+    manoeuvre: Manoeuvre = from_typed_dict(_MANOEUVRES, data, "manoeuvre")
+    return manoeuvre
 
 
 # --------------------------------------------------------------------------------------------
@@ -337,7 +308,7 @@ def manoeuvre_from_dict(data: Mapping[str, Any]) -> Manoeuvre:
 
 
 @dataclass(frozen=True)
-class GuidanceConfig:
+class GuidanceConfig(FromDict):
     """All gains of the composed guidance (each a project default, see its class)."""
 
     attitude: AttitudeToRatesConfig = field(default_factory=AttitudeToRatesConfig)
@@ -346,11 +317,6 @@ class GuidanceConfig:
     heading: HeadingGains = field(default_factory=HeadingGains)
     glide_path: GlidePathGains = field(default_factory=GlidePathGains)
     autothrottle: AutothrottleGains = field(default_factory=AutothrottleGains)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> GuidanceConfig:
-        """Build from a mapping of mappings; unknown keys raise ValueError naming valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 @dataclass(frozen=True)

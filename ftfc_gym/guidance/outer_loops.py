@@ -24,9 +24,10 @@ slower than the one inside it; they are documented on each gains class.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple
+from typing import Literal, NamedTuple
+
+from ftfc_gym._config import FromDict
 
 from ._common import (
     G0,
@@ -34,7 +35,6 @@ from ._common import (
     check_nonnegative,
     check_positive,
     clip,
-    dataclass_from_dict,
     deg,
     wrap_pi,
 )
@@ -60,7 +60,7 @@ def vertical_speed_to_flight_path(vertical_speed: float, vtas: float) -> float:
 
 
 @dataclass(frozen=True)
-class FlightPathGains:
+class FlightPathGains(FromDict):
     """Gains of the flight-path -> pitch loop.
 
     ``theta_cmd = gamma_cmd + k_p (gamma_cmd - gamma) + I``, ``dI/dt = k_i (gamma_cmd - gamma)``.
@@ -87,11 +87,6 @@ class FlightPathGains:
             raise ValueError(f"theta_min ({self.theta_min}) must be < theta_max ({self.theta_max})")
         if not self.gamma_min < self.gamma_max:
             raise ValueError(f"gamma_min ({self.gamma_min}) must be < gamma_max ({self.gamma_max})")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> FlightPathGains:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 class FlightPathToPitch:
@@ -134,7 +129,7 @@ class FlightPathToPitch:
 
 
 @dataclass(frozen=True)
-class AltitudeGains:
+class AltitudeGains(FromDict):
     """Gains and limits of the altitude -> vertical-speed law.
 
     ``vs_cmd = clip(k_h (h_target - h), -max_descent_rate, max_climb_rate)``, then rate-limited
@@ -152,11 +147,6 @@ class AltitudeGains:
     def __post_init__(self) -> None:
         for name in ("k_h", "max_climb_rate", "max_descent_rate", "max_vertical_accel"):
             check_positive(name, getattr(self, name))
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> AltitudeGains:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 class VerticalCommand(NamedTuple):
@@ -225,7 +215,7 @@ class AltitudeLoop:
 
 
 @dataclass(frozen=True)
-class HeadingGains:
+class HeadingGains(FromDict):
     """Gains of the heading -> bank law.
 
     The law asks for a heading rate ``k_psi * (psi_target - psi)`` (error wrapped to +-pi) and
@@ -246,11 +236,6 @@ class HeadingGains:
         check_positive("min_airspeed", self.min_airspeed)
         if self.bank_max >= math.pi / 2:
             raise ValueError(f"bank_max must be < pi/2 rad, got {self.bank_max}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> HeadingGains:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 class HeadingLoop:
@@ -281,7 +266,7 @@ class HeadingLoop:
 
 
 @dataclass(frozen=True)
-class GlidePathGains:
+class GlidePathGains(FromDict):
     """Gains of the straight-in approach: vertical path and localiser.
 
     Vertical: ``vs_cmd = -V_ground tan(glide_path) - k_gs * height_above_path`` with the
@@ -304,11 +289,6 @@ class GlidePathGains:
             check_positive(name, getattr(self, name))
         if self.max_intercept > math.pi / 2:
             raise ValueError(f"max_intercept must be <= pi/2 rad, got {self.max_intercept}")
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> GlidePathGains:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 class PathCommand(NamedTuple):
@@ -388,7 +368,7 @@ _AIRSPEED_KEYS: tuple[str, ...] = ("vcas", "vtas")
 
 
 @dataclass(frozen=True)
-class AutothrottleGains:
+class AutothrottleGains(FromDict):
     """Gains of the airspeed -> throttle PI law.
 
     ``throttle = clip(feedforward + k_p e + I, throttle_min, throttle_max)`` with
@@ -420,11 +400,6 @@ class AutothrottleGains:
             raise ValueError(
                 f"airspeed must be one of {list(_AIRSPEED_KEYS)}, got {self.airspeed!r}"
             )
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> AutothrottleGains:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
 
 class Autothrottle:

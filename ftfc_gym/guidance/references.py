@@ -24,7 +24,9 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._common import check_finite, check_nonnegative, check_positive, dataclass_from_dict, deg
+from ftfc_gym._config import FromDict
+
+from ._common import check_finite, check_nonnegative, check_positive, deg
 
 FloatArray = NDArray[np.float64]
 
@@ -73,7 +75,7 @@ class _Evaluates:
 
 
 @dataclass(frozen=True)
-class Constant(_Evaluates):
+class Constant(_Evaluates, FromDict):
     """r(t) = value."""
 
     value: float = 0.0
@@ -81,17 +83,12 @@ class Constant(_Evaluates):
     def __post_init__(self) -> None:
         check_finite("value", self.value)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Constant:
-        """Build from a mapping with key ``value``."""
-        return dataclass_from_dict(cls, data)
-
     def _eval(self, t: FloatArray) -> FloatArray:
         return np.full_like(t, self.value)
 
 
 @dataclass(frozen=True)
-class Step(_Evaluates):
+class Step(_Evaluates, FromDict):
     """r(t) = offset for t < start_s, offset + amplitude from start_s on."""
 
     amplitude: float
@@ -103,17 +100,12 @@ class Step(_Evaluates):
         check_finite("start_s", self.start_s)
         check_finite("offset", self.offset)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Step:
-        """Build from a mapping with keys ``amplitude``, ``start_s``, ``offset``."""
-        return dataclass_from_dict(cls, data)
-
     def _eval(self, t: FloatArray) -> FloatArray:
         return self.offset + self.amplitude * _edge(t, self.start_s, 0.0)
 
 
 @dataclass(frozen=True)
-class SmoothStep(_Evaluates):
+class SmoothStep(_Evaluates, FromDict):
     """A step cosine-blended over ``rise_s``: reaches offset + amplitude at start_s + rise_s."""
 
     amplitude: float
@@ -127,17 +119,12 @@ class SmoothStep(_Evaluates):
         check_nonnegative("rise_s", self.rise_s)
         check_finite("offset", self.offset)
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> SmoothStep:
-        """Build from a mapping with keys ``amplitude``, ``start_s``, ``rise_s``, ``offset``."""
-        return dataclass_from_dict(cls, data)
-
     def _eval(self, t: FloatArray) -> FloatArray:
         return self.offset + self.amplitude * _edge(t, self.start_s, self.rise_s)
 
 
 @dataclass(frozen=True)
-class Doublet(_Evaluates):
+class Doublet(_Evaluates, FromDict):
     """+amplitude for one half period, then -amplitude for one half period, then back to 0.
 
     Built from three cosine edges at ``start_s``, ``start_s + half_period_s`` and
@@ -162,11 +149,6 @@ class Doublet(_Evaluates):
                 f"rise_s ({self.rise_s}) must not exceed half_period_s ({self.half_period_s})"
             )
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Doublet:
-        """Build from a mapping with the field names as keys."""
-        return dataclass_from_dict(cls, data)
-
     @property
     def end_s(self) -> float:
         """Time (s) after which the doublet is back at ``offset``."""
@@ -179,7 +161,7 @@ class Doublet(_Evaluates):
 
 
 @dataclass(frozen=True)
-class StepSequence(_Evaluates):
+class StepSequence(_Evaluates, FromDict):
     """A sequence of smoothed steps: ``values[i]`` from ``times_s[i] + rise_s`` on.
 
     Before ``times_s[0]`` the value is ``initial``. The transition to ``values[i]`` starts at
@@ -213,11 +195,6 @@ class StepSequence(_Evaluates):
             raise ValueError(
                 f"gaps between times_s {self.times_s} must be >= rise_s ({self.rise_s})"
             )
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> StepSequence:
-        """Build from a mapping with keys ``times_s``, ``values``, ``rise_s``, ``initial``."""
-        return dataclass_from_dict(cls, data)
 
     def _eval(self, t: FloatArray) -> FloatArray:
         out = np.full_like(t, self.initial)
@@ -360,7 +337,7 @@ def _check_range(name: str, low: float, high: float) -> None:
 
 
 @dataclass(frozen=True)
-class RandomStepSequence:
+class RandomStepSequence(FromDict):
     """Draws random smoothed step sequences: hold times and plateau values uniform in ranges.
 
     Steps start at ``start_s`` and then every hold time drawn from [min_hold_s, max_hold_s]
@@ -391,11 +368,6 @@ class RandomStepSequence:
         if self.start_s >= self.duration_s:
             raise ValueError(f"start_s ({self.start_s}) must be < duration_s ({self.duration_s})")
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> RandomStepSequence:
-        """Build from a mapping with the field names as keys."""
-        return dataclass_from_dict(cls, data)
-
     def draw(self, rng: np.random.Generator) -> StepSequence:
         """A concrete :class:`StepSequence` drawn with ``rng``."""
         if not isinstance(rng, np.random.Generator):
@@ -415,7 +387,7 @@ class RandomStepSequence:
 
 
 @dataclass(frozen=True)
-class RandomDoublet:
+class RandomDoublet(FromDict):
     """Draws random doublets: amplitude magnitude, sign, start and half period uniform in ranges.
 
     Defaults (project default) suit pitch-rate training on the 747: 1-3 deg/s, 1-10 s start,
@@ -441,11 +413,6 @@ class RandomDoublet:
             raise ValueError(
                 f"rise_s ({self.rise_s}) must be <= min_half_period_s ({self.min_half_period_s})"
             )
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> RandomDoublet:
-        """Build from a mapping with the field names as keys."""
-        return dataclass_from_dict(cls, data)
 
     def draw(self, rng: np.random.Generator) -> Doublet:
         """A concrete :class:`Doublet` drawn with ``rng``."""

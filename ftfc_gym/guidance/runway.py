@@ -15,15 +15,16 @@ centreline.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
-from ._common import check_finite, check_positive, dataclass_from_dict
+from ftfc_gym._config import FromDict
+
+from ._common import check_finite, check_positive
 
 
 @dataclass(frozen=True)
-class RunwayGeometry:
+class RunwayGeometry(FromDict):
     """Runway threshold position and the ILS-like reference points.
 
     Attributes:
@@ -54,11 +55,6 @@ class RunwayGeometry:
         ):
             check_finite(name, getattr(self, name))
         check_positive("localiser_distance_m", self.localiser_distance_m)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> RunwayGeometry:
-        """Build from a mapping; unknown keys raise ValueError naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
     def point_on_approach(self, distance_m: float, lateral_m: float = 0.0) -> tuple[float, float]:
         """(north, east) in m of a point ``distance_m`` before the threshold, ``lateral_m`` right

@@ -29,9 +29,8 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
-from ._common import dataclass_from_dict
+from ftfc_gym._config import FromDict
 
 STATE_KEYS: tuple[str, ...] = (
     "p",
@@ -55,7 +54,7 @@ STATE_KEYS: tuple[str, ...] = (
 
 
 @dataclass(frozen=True)
-class FlightState:
+class FlightState(FromDict):
     """A snapshot of the named states (see the module docstring for units and frames).
 
     Every field is optional (``None`` = not available); a guidance law that needs a missing
@@ -79,11 +78,6 @@ class FlightState:
     north: float | None = None
     east: float | None = None
     ground_speed: float | None = None
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> FlightState:
-        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones."""
-        return dataclass_from_dict(cls, data)
 
     def replace(self, **changes: float | None) -> FlightState:
         """A copy with some fields changed."""
