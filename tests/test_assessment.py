@@ -406,8 +406,9 @@ def test_assessment_imports_no_other_ftfc_gym_subpackage():
             else:
                 continue
             for name in names:
-                # ftfc_gym._config: the dependency-free config helper of the package root
-                if name.startswith("ftfc_gym") and name != "ftfc_gym._config":
+                # the package root's dependency-free utilities: config helper, unit table
+                if name.startswith("ftfc_gym") and name not in ("ftfc_gym._config",
+                                                                 "ftfc_gym.units"):
                     assert name.startswith("ftfc_gym.assessment"), (path.name, name)
 
 

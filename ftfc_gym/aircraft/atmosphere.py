@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import math
 
-from ftfc_gym.aircraft.geometry import FT, KT
+from ftfc_gym.units import FT, G0, ISA_SEA_LEVEL_DENSITY, KT
 
 _T0 = 288.15  # K
 _P0 = 101325.0  # Pa
-_RHO0 = 1.225  # kg/m^3
+_RHO0 = ISA_SEA_LEVEL_DENSITY  # kg/m^3
 _LAPSE = 0.0065  # K/m
 _R = 287.05287  # J/(kg K)
-_G0 = 9.80665  # m/s^2
+_G0 = G0  # m/s^2
 _GAMMA = 1.4
 _H_TROP = 11000.0  # m
 

@@ -15,16 +15,7 @@ JSBSim wheel.
 
 from __future__ import annotations
 
-FT = 0.3048
-"""Metres per foot."""
-LBF = 4.4482216152605
-"""Newtons per pound-force."""
-LB = 0.45359237
-"""Kilograms per pound-mass."""
-SLUG_FT2 = 1.3558179483314
-"""kg m^2 per slug ft^2."""
-KT = 1852.0 / 3600.0
-"""Metres per second per knot."""
+from ftfc_gym.units import FT, KT, LB, LBF, SLUG_FT2  # noqa: F401  (re-exported: the unit factors)
 
 WING_AREA_FT2 = 5500.0
 WINGSPAN_FT = 195.68

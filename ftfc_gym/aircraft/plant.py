@@ -34,7 +34,6 @@ from ftfc_gym.aircraft.mass import MassProperties, payload_weights_lb
 
 N_ENGINES = 4
 N_PAYLOAD_POINTS = 9
-_G0 = 9.80665
 
 # (field name, JSBSim property, scale to SI)
 STATE_FIELDS: tuple[tuple[str, str, float], ...] = (

@@ -19,6 +19,7 @@ import numpy as np
 
 from ftfc_gym.assessment import metrics as m
 from ftfc_gym.assessment.trajectory import REF_PREFIX, Trajectory
+from ftfc_gym.units import ISA_SEA_LEVEL_DENSITY
 
 __all__ = [
     "CRITERION_METRICS",
@@ -29,8 +30,6 @@ __all__ = [
     "height",
 ]
 
-#: ISA sea-level air density (kg/m^3), ICAO Doc 7488 standard atmosphere.
-ISA_SEA_LEVEL_DENSITY = 1.225
 
 Evaluate = Callable[[Trajectory, Mapping[str, Any]], "float | None"]
 Pointwise = Callable[[Trajectory, Mapping[str, Any]], np.ndarray]

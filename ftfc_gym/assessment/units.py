@@ -1,6 +1,6 @@
-"""Unit factors of the assessment (standalone: it imports no other part of ftfc_gym)."""
+"""Unit factors of the assessment (from :mod:`ftfc_gym.units`, the package root's dependency-free
+table; the assessment imports no other part of ftfc_gym)."""
 
-FT = 0.3048
-"""Metres per foot."""
-KT = 1852.0 / 3600.0
-"""Metres per second per knot."""
+from ftfc_gym.units import FT, KT
+
+__all__ = ["FT", "KT"]

@@ -34,7 +34,6 @@ from ftfc_gym.guidance import AttitudeToRatesConfig
 from .effector_limits import step_box, travel_box
 from .ndi_mpc_config import CONTROL_DT_S, REFERENCE_TIME_CONSTANTS
 from .ndi_mpc_policy import (
-    POLICY_ACCEL_LIMIT,
     DelegatingPolicy,
     EffectorPlumbing,
     ModelContext,
@@ -44,7 +43,8 @@ from .ndi_mpc_policy import (
 from .observation import ObservationReader
 from .pseudo_inverse import pseudo_inverse_allocate
 from .rate_loop_settings import (
-    check_integral,
+    POLICY_ACCEL_LIMIT,
+    check_rate_loop_settings,
     check_weight_lb,
     positive_triple,
     rate_loop_config_from_dict,
@@ -135,16 +135,13 @@ class NdiPinvConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "reference_time_constants", positive_triple(
             "reference_time_constants", self.reference_time_constants))
-        object.__setattr__(self, "accel_limit", positive_triple("accel_limit",
-                                                                self.accel_limit))
-        check_integral(self.integral_gain, self.integral_limit_deg_s)
+        check_rate_loop_settings(self)
         w = np.atleast_1d(np.asarray(self.weights, dtype=float))
         if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w <= 0.0):
             raise ValueError(f"weights must be positive (scalar or per surface), got "
                              f"{self.weights!r}")
         if not isinstance(self.weights, (int, float)):
             object.__setattr__(self, "weights", tuple(float(x) for x in w))
-        check_weight_lb(self.weight_lb)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> NdiPinvConfig:

@@ -8,15 +8,13 @@ from typing import Any
 import numpy as np
 
 from ftfc_gym._config import FromDict
+from ftfc_gym.envs.layout import CONTROL_DT_S
 
 from .qp_solver import OsqpSettings
 
 __all__ = ["APPROXIMATIONS", "CONTROL_DT_S", "FORMULATIONS", "NdiMpcConfig",
            "Q_WEIGHT", "REFERENCE_TIME_CONSTANTS"]
 
-CONTROL_DT_S = 0.02
-"""Control step the controllers assume when an environment does not say, s: 50 Hz, the sample
-rate of Joosten et al. (2008) and the environments' default ``control_dt``."""
 
 REFERENCE_TIME_CONSTANTS: tuple[float, float, float] = (0.3, 0.3, 0.5)
 """Time constants (roll, pitch, yaw), s, of the first-order rate response the model-based

@@ -50,9 +50,8 @@ from .ndi_mpc_config import NdiMpcConfig
 from .ndi_mpc_core import Diagnostics, NdiMpcCore
 from .observation import MODEL_STATES, Measured, ObservationReader, estimate_weight_lb, layout_of
 from .rate_loop_settings import (
-    check_integral,
-    check_weight_lb,
-    positive_triple,
+    POLICY_ACCEL_LIMIT,
+    check_rate_loop_settings,
     rate_loop_config_from_dict,
 )
 from .rate_reference import (
@@ -87,14 +86,6 @@ REFERENCE_SHAPING: tuple[str, ...] = ("first_order", "hold")
 first-order reference model from the measured rates (``first_order``) or the filtered
 reference itself (``hold``)."""
 
-POLICY_ACCEL_LIMIT: tuple[float, float, float] = (0.08, 0.3, 0.1)
-"""Limit (roll, pitch, yaw), rad/s², of the angular acceleration the reference model demands
-(project default. Roll: about half of what the 747's ailerons give at FC5 in the onboard model;
-without it a 10 deg/s roll-rate step saturated the ailerons and the allocation spent the
-rudders on roll, building up sideslip. Pitch and yaw were 0.15 and 0.05 until issue 12: on the
-attitude task those limits, not the surfaces, set the pitch lag and the sideslip at bank
-reversals; the rate task's nominal, rudder hard-over and hydraulic-loss cases flew the same
-with the higher limits)."""
 
 def control_dt_of(env: Any, default: float | None = None) -> float:
     """The control step (s) of an environment: ``control_dt`` or ``dt`` of the (unwrapped)
@@ -180,10 +171,7 @@ class NdiMpcPolicyConfig:
         if self.reference_shaping not in REFERENCE_SHAPING:
             raise ValueError(f"unknown reference_shaping {self.reference_shaping!r}; valid "
                              f"choices: {', '.join(REFERENCE_SHAPING)}")
-        object.__setattr__(self, "accel_limit", positive_triple("accel_limit",
-                                                                self.accel_limit))
-        check_integral(self.integral_gain, self.integral_limit_deg_s)
-        check_weight_lb(self.weight_lb)
+        check_rate_loop_settings(self)
         if not math.isfinite(self.flap_deg) or not 0.0 <= self.flap_deg <= 30.0:
             raise ValueError(f"flap_deg must lie in [0, 30] deg, got {self.flap_deg!r}")
         if (isinstance(self.diagnostics_size, bool) or not isinstance(self.diagnostics_size, int)

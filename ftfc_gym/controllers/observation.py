@@ -52,6 +52,7 @@ from ftfc_gym.aircraft.geometry import LB
 from ftfc_gym.aircraft.mass import MassProperties, mass_properties
 from ftfc_gym.envs.fdi_codec import decode_damage, decode_fdi, decode_mass
 from ftfc_gym.envs.layout import ObservationLayout, fdi_channels
+from ftfc_gym.units import G0
 
 __all__ = [
     "ALPHADOT_FILTER_S",
@@ -81,7 +82,6 @@ REPORTED_MASS_RANGE_KG: tuple[float, float] = (0.5 * MIN_WEIGHT_LB * LB, 1.5 * M
 weight) are not a 747's and are replaced (project default)."""
 
 _N_ALL = len(EFFECTORS)
-_G0 = 9.80665
 
 
 def layout_of(env: object) -> ObservationLayout:
@@ -347,7 +347,7 @@ def estimate_weight_lb(measured: Measured, lift_coefficient: float,
     qbar, alpha = float(measured.model_state[7]), float(measured.model_state[3])
     nz = measured.nz if abs(measured.nz) > 0.3 else 1.0
     w_n = qbar * reference_area_m2 * lift_coefficient * math.cos(alpha) / nz
-    w_lb = w_n / _G0 / LB
+    w_lb = w_n / G0 / LB
     if not math.isfinite(w_lb):
         return MIN_WEIGHT_LB
     return float(min(max(w_lb, MIN_WEIGHT_LB), MAX_WEIGHT_LB))

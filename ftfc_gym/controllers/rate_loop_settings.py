@@ -20,9 +20,16 @@ from ftfc_gym._config import strict_from_dict
 
 from .rate_reference import attitude_loop_config
 
-__all__ = ["check_integral", "check_weight_lb", "positive_triple", "rate_loop_config_from_dict"]
+__all__ = ["POLICY_ACCEL_LIMIT", "check_integral", "check_rate_loop_settings", "check_weight_lb",
+           "positive_triple", "rate_loop_config_from_dict"]
 
 T = TypeVar("T")
+
+POLICY_ACCEL_LIMIT: tuple[float, float, float] = (0.08, 0.3, 0.1)
+"""Default limit (roll, pitch, yaw), rad/s², of the angular acceleration the rate reference
+model demands (:class:`~.rate_reference.CommandFilter`; project default, docs/benchmarks.md has
+the measurements behind it). Roll: about half of what the 747's ailerons give at FC5 in the
+onboard model, so that a roll-rate step does not saturate them."""
 
 
 def rate_loop_config_from_dict(cls: type[T], data: Mapping[str, Any]) -> T:
@@ -49,6 +56,16 @@ def check_integral(gain: float, limit_deg_s: float) -> None:
         raise ValueError(f"integral_gain must be >= 0 (1/s), got {gain!r}")
     if not (math.isfinite(limit_deg_s) and limit_deg_s > 0.0):
         raise ValueError(f"integral_limit_deg_s must be > 0, got {limit_deg_s!r}")
+
+
+def check_rate_loop_settings(config: Any) -> None:
+    """Check the shared fields of the frozen configuration ``config`` in its ``__post_init__``:
+    ``accel_limit`` (stored as a float triple), ``integral_gain``, ``integral_limit_deg_s`` and
+    ``weight_lb``."""
+    object.__setattr__(config, "accel_limit", positive_triple("accel_limit",
+                                                              config.accel_limit))
+    check_integral(config.integral_gain, config.integral_limit_deg_s)
+    check_weight_lb(config.weight_lb)
 
 
 def check_weight_lb(value: float | None) -> None:

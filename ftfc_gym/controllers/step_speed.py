@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .effector_limits import EffectorLimits, step_box, travel_box
-from .ndi_mpc_config import NdiMpcConfig
+from .ndi_mpc_config import CONTROL_DT_S, NdiMpcConfig
 from .ndi_mpc_core import NdiMpcCore
 from .synthetic_rate_model import synthetic_747_rate_model
 
@@ -211,7 +211,7 @@ def _cvxpy_time(
 
 def run_controller_benchmark(
     horizons: Sequence[int] = (1, 5, 10, 20),
-    sample_time: float = 0.02,
+    sample_time: float = CONTROL_DT_S,
     n_steps: int = 400,
     cvxpy_samples: int = 30,
     config: NdiMpcConfig | None = None,

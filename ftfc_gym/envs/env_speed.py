@@ -34,6 +34,7 @@ import numpy as np
 
 import ftfc_gym.envs  # noqa: F401  (registers the IDs)
 from ftfc_gym.envs.flight_env import PLANT_DT
+from ftfc_gym.envs.layout import CONTROL_DT_S
 
 PLANT_DTS: tuple[float, ...] = (0.01, 0.005, 0.0025)
 """The plant steps compared by :func:`ratio_by_plant_dt` and :func:`plant_dt_check`, s."""
@@ -69,7 +70,7 @@ def _time_bare(env: Any, n_substeps: int) -> float:
 
 def measure(env_id: str, steps: int, repeats: int = 5, **kwargs: Any) -> dict[str, Any]:
     """Measure one env ID (``kwargs`` go to ``gym.make``); see the module docstring."""
-    kwargs = {"duration_s": max(steps * 0.02 + 1.0, 10.0), **kwargs}
+    kwargs = {"duration_s": max(steps * CONTROL_DT_S + 1.0, 10.0), **kwargs}
     wrapped = gym.make(env_id, **kwargs)
     fast = gym.make(env_id, copy_obs=False, **kwargs)
     u = wrapped.unwrapped

@@ -50,7 +50,7 @@ from ftfc_gym.envs.keywords import (
     make_overrides,
     normalised_action,
 )
-from ftfc_gym.envs.layout import TASKS, ObservationLayout
+from ftfc_gym.envs.layout import CONTROL_DT_S, TASKS, ObservationLayout
 from ftfc_gym.envs.observer import Observer
 from ftfc_gym.envs.plant_io import PlantIO
 from ftfc_gym.envs.plant_setup import start_episode
@@ -117,7 +117,7 @@ class FlightControlEnv(gym.Env):
         sensor_noise: bool | SensorNoise | Mapping[str, Any] | None = None,
         reward: Sequence[Any] | None = None,
         terminations: Sequence[Any] | None = None,
-        control_dt: float = 0.02,
+        control_dt: float = CONTROL_DT_S,
         plant_dt: float = PLANT_DT,
         guidance: GuidanceConfig | Mapping[str, Any] | None = None,
         copy_obs: bool = True,

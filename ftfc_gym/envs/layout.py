@@ -93,6 +93,10 @@ axis, as JSBSim's engine model computes it (0 for a failed or separated engine);
 flaps; gear (0 up, 1 down): the actual gear position. Channels are only ever appended (thrust,
 then alphadot, flap and gear), so the indices of the earlier channels are unchanged."""
 
+CONTROL_DT_S: float = 0.02
+"""The environments' default control step ``control_dt``, s: 50 Hz, the sample rate of Joosten
+et al. (2008); also what the controllers assume when an environment does not say."""
+
 RATE_CHANNELS: tuple[str, ...] = ("p", "q", "r")
 ATTITUDE_CHANNELS: tuple[str, ...] = ("theta", "phi", "beta")
 
@@ -276,6 +280,7 @@ def obs_channel(obs: Mapping[str, np.ndarray], channel: str,
 
 __all__ = [
     "ATTITUDE_CHANNELS",
+    "CONTROL_DT_S",
     "FDI_MASS_SPEC",
     "OBSERVATION_LAYOUT",
     "RATE_CHANNELS",

@@ -18,15 +18,14 @@ from typing import Any
 import numpy as np
 
 from ftfc_gym._config import from_typed_dict
-from ftfc_gym.envs.layout import STATE_CHANNELS
+from ftfc_gym.envs.layout import ATTITUDE_CHANNELS, RATE_CHANNELS, STATE_CHANNELS
+from ftfc_gym.envs.signal_scales import ATTITUDE_ERROR_SCALE_RAD, BODY_RATE_SCALE_RAD_S
 
-_DEG = math.pi / 180.0
-
-#: Error scales (signal units) that map a tracking error to 1 (project defaults): 5 deg/s for
-#: body rates, 5 deg for attitude and sideslip.
+#: Error scales (signal units) that map a tracking error to 1 (:mod:`.signal_scales`: 5 deg/s
+#: for body rates, 5 deg for attitude and sideslip).
 DEFAULT_ERROR_SCALES: Mapping[str, float] = {
-    "p": 5 * _DEG, "q": 5 * _DEG, "r": 5 * _DEG,
-    "theta": 5 * _DEG, "phi": 5 * _DEG, "beta": 5 * _DEG,
+    **{c: BODY_RATE_SCALE_RAD_S for c in RATE_CHANNELS},
+    **{c: ATTITUDE_ERROR_SCALE_RAD for c in ATTITUDE_CHANNELS},
 }
 
 
@@ -185,7 +184,7 @@ class StatePenalty:
 
     state: str = "beta"
     target: float = 0.0
-    scale: float = 5 * _DEG
+    scale: float = ATTITUDE_ERROR_SCALE_RAD
     weight: float = 0.1
     clip: float = 1.0
     name: str = "state_penalty"

@@ -7,8 +7,7 @@ from __future__ import annotations
 
 import math
 
-#: Standard acceleration of gravity, m/s^2 (CGPM 1901 conventional value, ISO 80000-3).
-G0: float = 9.80665
+from ftfc_gym.units import G0  # noqa: F401  (re-exported for the guidance modules)
 
 _DEG = math.pi / 180.0
 
