@@ -104,3 +104,14 @@ def test_controller_attitude_mapping_overrides_the_controllers_loop():
     for cls in (NdiPinvConfig, NdiMpcPolicyConfig):
         cfg = cls.from_dict({"attitude": {"k_theta": 3.0}})
         assert cfg.attitude == dataclasses.replace(ATTITUDE_LOOP, k_theta=3.0)
+
+
+def test_policy_config_top_level_core_keys_apply_over_a_given_core_config():
+    from ftfc_gym.controllers.ndi_mpc_config import NdiMpcConfig
+
+    base = NdiMpcConfig(horizon=4)
+    cfg = NdiMpcPolicyConfig.from_dict({"mpc": base, "eps_abs": 1e-5})
+    assert cfg.mpc == NdiMpcConfig(horizon=4, eps_abs=1e-5)
+    assert NdiMpcPolicyConfig.from_dict({"mpc": base}).mpc == base
+    with pytest.raises(ValueError, match=r"unknown NdiMpcPolicyConfig key\(s\) \['horizn'\]"):
+        NdiMpcPolicyConfig.from_dict({"horizn": 4})

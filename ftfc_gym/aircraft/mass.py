@@ -40,7 +40,7 @@ WEIGHT_TOLERANCE_LB = 1.0
 """Weights this far (lb) below the lightest published case count as that case (project
 default). A weight that has been through a unit round trip comes back a little off: the FDI
 report carries the mass in kg as float32 in the observation, whose resolution near 256,000 kg
-is 0.016 kg, and FC1's 564,032 lb came back as 564,031.995 lb (issue 12). 1 lb is 60 times
+is 0.016 kg, and FC1's 564,032 lb comes back as 564,031.995 lb. 1 lb is 60 times
 that resolution and 2e-6 of the weight, far below anything that changes the inertia."""
 
 # Inertia-matching device, body-axis offsets from the reference c.g. in ft (x fwd, y right,

@@ -1,7 +1,8 @@
 """GARTEUR-style assessment of recorded flights: trajectories -> metrics -> criteria -> reports.
 
 Pure numpy (plus PyYAML for the criteria file and, lazily, matplotlib for plots). This package
-knows nothing of Gymnasium, JSBSim or controllers and imports no other ``ftfc_gym`` subpackage.
+knows nothing of Gymnasium, JSBSim or controllers and imports no other ``ftfc_gym`` subpackage
+(only the package root's dependency-free ``ftfc_gym._config`` and ``ftfc_gym.units``).
 
 Typical use::
 

@@ -37,7 +37,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ftfc_gym._config import coerce_config
+from ftfc_gym._config import check_keys, coerce_config
 from ftfc_gym.aircraft.effectors import Effector, stabiliser_rate_limit
 from ftfc_gym.aircraft.fdi_report import FdiReport
 from ftfc_gym.aircraft.geometry import KT, WING_AREA_M2
@@ -184,14 +184,16 @@ class NdiMpcPolicyConfig:
         """Build from a mapping. Keys of :class:`NdiMpcConfig` may be given at the top level
         or under ``mpc``; ``attitude`` is a mapping of :class:`AttitudeToRatesConfig` keys.
         Unknown keys raise ``ValueError`` naming the valid ones."""
+        if not isinstance(data, Mapping):
+            raise TypeError(f"NdiMpcPolicyConfig.from_dict expects a mapping, got "
+                            f"{type(data).__name__}")
         own = [f.name for f in fields(cls)]
         core = [f.name for f in fields(NdiMpcConfig)]
-        unknown = sorted(set(data) - set(own) - set(core))
-        if unknown:
-            raise ValueError(f"unknown NdiMpcPolicyConfig key(s) {unknown}; valid keys: "
-                             f"{', '.join(own + core)}")
+        check_keys(data, own + core, "NdiMpcPolicyConfig")
         kwargs = {k: v for k, v in data.items() if k in own}
         mpc = data.get("mpc", {})
+        if isinstance(mpc, NdiMpcConfig):
+            mpc = mpc.to_dict()
         if isinstance(mpc, Mapping):  # the given keys over the defaults, top-level ones last
             kwargs["mpc"] = NdiMpcConfig.from_dict(
                 {**mpc, **{k: v for k, v in data.items() if k in core}})

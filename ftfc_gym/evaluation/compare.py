@@ -56,14 +56,13 @@ def _white_noise_only() -> dict[str, Any]:
 
 #: ``gym.make`` keywords every evaluation campaign adds unless told otherwise: light Dryden
 #: turbulence (MIL-F-8785C, see :mod:`ftfc_gym.envs.disturbances`) and the default white sensor
-#: noise, without the per-episode sensor bias. Project default (issue 12): the catalogue's
+#: noise, without the per-episode sensor bias. Project default: the catalogue's
 #: scenarios are calm and noise-free, so every seed flew the same flight and no result had a
 #: spread; light turbulence is the least a transport meets in service, and both are seeded
 #: from the episode's seed. The bias is left out because it is a calibration error the
 #: controllers cannot see: one that holds the measured sideslip at zero flies the bias (0.2 deg
-#: standard deviation), which alone moved the attitude task's nMAE from about 9 % to 16 % for
-#: every model-based policy, whatever its control law. Pass ``sensor_noise=True`` in the env
-#: keywords to fly with it.
+#: standard deviation), whatever its control law (docs/benchmarks.md has the effect). Pass
+#: ``sensor_noise=True`` in the env keywords to fly with it.
 CAMPAIGN_DISTURBANCES: Mapping[str, Any] = {"turbulence": "light",
                                             "sensor_noise": _white_noise_only()}
 

@@ -1,6 +1,7 @@
 """Guidance: outer loops and reference signals, plain math on named states.
 
-Imports no other part of ``ftfc_gym``. Inputs are named states in SI units and radians (see
+Imports no other part of ``ftfc_gym`` (only the package root's dependency-free
+``ftfc_gym._config`` and ``ftfc_gym.units``). Inputs are named states in SI units and radians (see
 :mod:`ftfc_gym.guidance.state`); outputs are attitude references (rad), body-rate references
 (rad/s, body axes) and throttle commands ([0, 1]).
 
