@@ -406,7 +406,9 @@ def test_assessment_imports_no_other_ftfc_gym_subpackage():
             else:
                 continue
             for name in names:
-                if name.startswith("ftfc_gym"):
+                # the package root's dependency-free utilities: config helper, unit table
+                if name.startswith("ftfc_gym") and name not in ("ftfc_gym._config",
+                                                                 "ftfc_gym.units"):
                     assert name.startswith("ftfc_gym.assessment"), (path.name, name)
 
 

@@ -34,7 +34,6 @@ from ftfc_gym.aircraft.mass import MassProperties, payload_weights_lb
 
 N_ENGINES = 4
 N_PAYLOAD_POINTS = 9
-_G0 = 9.80665
 # WGS84 semi-major axis (m) and first eccentricity squared (NIMA TR8350.2)
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3

@@ -2,32 +2,27 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
+from ftfc_gym.envs.layout import CONTROL_DT_S
 
 from .qp_solver import OsqpSettings
 
 __all__ = ["APPROXIMATIONS", "CONTROL_DT_S", "FORMULATIONS", "NdiMpcConfig",
            "Q_WEIGHT", "REFERENCE_TIME_CONSTANTS"]
 
-CONTROL_DT_S = 0.02
-"""Control step the controllers assume when an environment does not say, s: 50 Hz, the sample
-rate of Joosten et al. (2008) and the environments' default ``control_dt``."""
 
 REFERENCE_TIME_CONSTANTS: tuple[float, float, float] = (0.3, 0.3, 0.5)
 """Time constants (roll, pitch, yaw), s, of the first-order rate response the model-based
-controllers ask for (project default: measured on the pitch-rate doublet at FC5, about twice as
-fast as the (0.5, 0.6, 1.0) s first used, with elevator rates well inside their limits)."""
+controllers ask for (project default; docs/benchmarks.md has the measurement behind it)."""
 
 Q_WEIGHT: tuple[float, float, float] = (100.0, 100.0, 100.0)
-"""Tracking weight of the MPC, (rad/s)^-2 (project default: against the allocation weights this
-leaves a rate error below 0.02 deg/s with two elevators stuck, where a weight of 1 left
-0.05 deg/s, and OSQP converges more often)."""
+"""Tracking weight of the MPC, (rad/s)^-2 (project default; docs/benchmarks.md has the
+measurement behind it)."""
 
 APPROXIMATIONS = ("frozen", "previous", "reference_model", "jacobian")
 """How ``f(x)``, ``g(x)`` are approximated along the horizon (Joosten et al. 2008, sec. 4):
@@ -59,12 +54,12 @@ def _freeze(value: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class NdiMpcConfig:
+class NdiMpcConfig(FromDict):
     """Settings of :class:`~ftfc_gym.controllers.ndi_mpc_core.NdiMpcCore` (project defaults).
 
     These defaults are the controller ``ndi-mpc`` flies (one set: the policy adds none of its
-    own); they suit a 747 at ``T = 0.02`` s (``benchmarks/bench_qp.py`` measured them). The OSQP
-    tolerances and iteration cap default to :class:`~.qp_solver.OsqpSettings`'.
+    own), for a 747 at the default control step :data:`CONTROL_DT_S`. The OSQP tolerances and
+    iteration cap default to :class:`~.qp_solver.OsqpSettings`'.
 
     Attributes:
         horizon: prediction horizon ``N`` in samples (>= 1).
@@ -77,9 +72,9 @@ class NdiMpcConfig:
         approximation: one of :data:`APPROXIMATIONS`.
         formulation: one of :data:`FORMULATIONS`.
         eps_abs, eps_rel: OSQP tolerances (> 0).
-        max_iter: OSQP iteration cap per solve (>= 1); project default 1000, about 4-5 ms at
-            N = 10 on these machines, so a solve that hits it plus the ``short_horizon``
-            fallback stays inside T = 0.02 s.
+        max_iter: OSQP iteration cap per solve (>= 1); project default 1000, chosen so that a
+            solve that hits it plus the ``short_horizon`` fallback fits in one control step
+            (docs/benchmarks.md).
         time_limit: OSQP wall-time cap per solve, s (0 disables; project default 0). A wall-time
             cap makes results depend on machine load, so runs would not repeat bit for bit;
             set it (e.g. 5e-3, T/4) for hard real-time use.
@@ -173,15 +168,6 @@ class NdiMpcConfig:
                 f"reference_time_constants must be 3 positive values (s), "
                 f"got {self.reference_time_constants!r}"
             )
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> NdiMpcConfig:
-        """Build from a mapping; unknown keys raise ``ValueError`` naming the valid ones."""
-        return strict_from_dict(cls, data)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain mapping of the settings (round-trips through :meth:`from_dict`)."""
-        return asdict(self)
 
     @property
     def q_matrix(self) -> np.ndarray:

@@ -37,6 +37,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ftfc_gym._config import check_keys, coerce_config
 from ftfc_gym.aircraft.effectors import Effector, stabiliser_rate_limit
 from ftfc_gym.aircraft.fdi_report import FdiReport
 from ftfc_gym.aircraft.geometry import KT, WING_AREA_M2
@@ -48,6 +49,11 @@ from .fallback import Fallback
 from .ndi_mpc_config import NdiMpcConfig
 from .ndi_mpc_core import Diagnostics, NdiMpcCore
 from .observation import MODEL_STATES, Measured, ObservationReader, estimate_weight_lb, layout_of
+from .rate_loop_settings import (
+    POLICY_ACCEL_LIMIT,
+    check_rate_loop_settings,
+    rate_loop_config_from_dict,
+)
 from .rate_reference import (
     ATTITUDE_LOOP,
     INTEGRAL_GAIN,
@@ -55,7 +61,6 @@ from .rate_reference import (
     CommandFilter,
     RateIntegral,
     RateReferenceSource,
-    attitude_loop_config,
     first_order_horizon,
 )
 
@@ -81,14 +86,6 @@ REFERENCE_SHAPING: tuple[str, ...] = ("first_order", "hold")
 first-order reference model from the measured rates (``first_order``) or the filtered
 reference itself (``hold``)."""
 
-POLICY_ACCEL_LIMIT: tuple[float, float, float] = (0.08, 0.3, 0.1)
-"""Limit (roll, pitch, yaw), rad/s², of the angular acceleration the reference model demands
-(project default. Roll: about half of what the 747's ailerons give at FC5 in the onboard model;
-without it a 10 deg/s roll-rate step saturated the ailerons and the allocation spent the
-rudders on roll, building up sideslip. Pitch and yaw were 0.15 and 0.05 until issue 12: on the
-attitude task those limits, not the surfaces, set the pitch lag and the sideslip at bank
-reversals; the rate task's nominal, rudder hard-over and hydraulic-loss cases flew the same
-with the higher limits)."""
 
 def control_dt_of(env: Any, default: float | None = None) -> float:
     """The control step (s) of an environment: ``control_dt`` or ``dt`` of the (unwrapped)
@@ -174,20 +171,7 @@ class NdiMpcPolicyConfig:
         if self.reference_shaping not in REFERENCE_SHAPING:
             raise ValueError(f"unknown reference_shaping {self.reference_shaping!r}; valid "
                              f"choices: {', '.join(REFERENCE_SHAPING)}")
-        acc = np.asarray(self.accel_limit, dtype=float).reshape(-1)
-        if acc.shape != (3,) or not np.all(np.isfinite(acc)) or np.any(acc <= 0.0):
-            raise ValueError(f"accel_limit must be 3 positive values (rad/s^2), got "
-                             f"{self.accel_limit!r}")
-        object.__setattr__(self, "accel_limit", tuple(float(a) for a in acc))
-        if not (math.isfinite(self.integral_gain) and self.integral_gain >= 0.0):
-            raise ValueError(f"integral_gain must be >= 0 (1/s), got {self.integral_gain!r}")
-        if not (math.isfinite(self.integral_limit_deg_s) and self.integral_limit_deg_s > 0.0):
-            raise ValueError(f"integral_limit_deg_s must be > 0, got "
-                             f"{self.integral_limit_deg_s!r}")
-        if self.weight_lb is not None and not (math.isfinite(self.weight_lb)
-                                               and self.weight_lb > 0):
-            raise ValueError(f"weight_lb must be a positive weight in lb or None, got "
-                             f"{self.weight_lb!r}")
+        check_rate_loop_settings(self)
         if not math.isfinite(self.flap_deg) or not 0.0 <= self.flap_deg <= 30.0:
             raise ValueError(f"flap_deg must lie in [0, 30] deg, got {self.flap_deg!r}")
         if (isinstance(self.diagnostics_size, bool) or not isinstance(self.diagnostics_size, int)
@@ -200,36 +184,28 @@ class NdiMpcPolicyConfig:
         """Build from a mapping. Keys of :class:`NdiMpcConfig` may be given at the top level
         or under ``mpc``; ``attitude`` is a mapping of :class:`AttitudeToRatesConfig` keys.
         Unknown keys raise ``ValueError`` naming the valid ones."""
+        if not isinstance(data, Mapping):
+            raise TypeError(f"NdiMpcPolicyConfig.from_dict expects a mapping, got "
+                            f"{type(data).__name__}")
         own = [f.name for f in fields(cls)]
         core = [f.name for f in fields(NdiMpcConfig)]
-        unknown = sorted(set(data) - set(own) - set(core))
-        if unknown:
-            raise ValueError(f"unknown NdiMpcPolicyConfig key(s) {unknown}; valid keys: "
-                             f"{', '.join(own + core)}")
-        kwargs = {k: v for k, v in data.items() if k in own and k not in ("mpc", "attitude")}
+        check_keys(data, own + core, "NdiMpcPolicyConfig")
+        kwargs = {k: v for k, v in data.items() if k in own}
         mpc = data.get("mpc", {})
-        if isinstance(mpc, Mapping):
-            base = NdiMpcConfig().to_dict()  # the defaults, then the given keys
-            base.update(mpc)
-            base.update({k: v for k, v in data.items() if k in core})
-            mpc = NdiMpcConfig.from_dict(base)
-        att = attitude_loop_config(data.get("attitude"))
-        return cls(mpc=mpc, attitude=att, **kwargs)
+        if isinstance(mpc, NdiMpcConfig):
+            mpc = mpc.to_dict()
+        if isinstance(mpc, Mapping):  # the given keys over the defaults, top-level ones last
+            kwargs["mpc"] = NdiMpcConfig.from_dict(
+                {**mpc, **{k: v for k, v in data.items() if k in core}})
+        return rate_loop_config_from_dict(cls, kwargs)
 
     @classmethod
     def coerce(cls, config: Any) -> NdiMpcPolicyConfig:
         """Accept ``None``, an :class:`NdiMpcPolicyConfig`, an :class:`NdiMpcConfig` or a
         mapping (see :meth:`from_dict`)."""
-        if config is None:
-            return cls()
-        if isinstance(config, cls):
-            return config
         if isinstance(config, NdiMpcConfig):
             return cls(mpc=config)
-        if isinstance(config, Mapping):
-            return cls.from_dict(config)
-        raise TypeError(f"config must be None, a mapping, NdiMpcConfig or NdiMpcPolicyConfig, "
-                        f"got {type(config).__name__}")
+        return coerce_config(cls, config)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -29,6 +29,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ftfc_gym._config import choice
 from ftfc_gym.aircraft.effectors import Effector, resolve_effector_set
 from ftfc_gym.aircraft.fdi_report import FdiReport
 from ftfc_gym.aircraft.plant import Plant
@@ -37,7 +38,6 @@ from ftfc_gym.aircraft.uncertainty import AeroPerturbation, draw_and_apply, reso
 from ftfc_gym.assessment.limits import AssessmentLimits
 from ftfc_gym.assessment.metrics import summary_metrics
 from ftfc_gym.assessment.trajectory import Event, Trajectory
-from ftfc_gym.envs._config import choice
 from ftfc_gym.envs.disturbances import SensorNoise
 from ftfc_gym.envs.fault_timeline import FdiTracker, start_failures
 from ftfc_gym.envs.keywords import (
@@ -50,7 +50,7 @@ from ftfc_gym.envs.keywords import (
     make_overrides,
     normalised_action,
 )
-from ftfc_gym.envs.layout import TASKS, ObservationLayout
+from ftfc_gym.envs.layout import CONTROL_DT_S, TASKS, ObservationLayout
 from ftfc_gym.envs.observer import Observer
 from ftfc_gym.envs.plant_io import PlantIO
 from ftfc_gym.envs.plant_setup import start_episode
@@ -117,7 +117,7 @@ class FlightControlEnv(gym.Env):
         sensor_noise: bool | SensorNoise | Mapping[str, Any] | None = None,
         reward: Sequence[Any] | None = None,
         terminations: Sequence[Any] | None = None,
-        control_dt: float = 0.02,
+        control_dt: float = CONTROL_DT_S,
         plant_dt: float = PLANT_DT,
         guidance: GuidanceConfig | Mapping[str, Any] | None = None,
         copy_obs: bool = True,

@@ -17,16 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from ftfc_gym.envs._config import from_dict, from_typed_dict
-from ftfc_gym.envs.layout import STATE_CHANNELS
+from ftfc_gym._config import from_typed_dict
+from ftfc_gym.envs.layout import ATTITUDE_CHANNELS, RATE_CHANNELS, STATE_CHANNELS
+from ftfc_gym.envs.signal_scales import ATTITUDE_ERROR_SCALE_RAD, BODY_RATE_SCALE_RAD_S
 
-_DEG = math.pi / 180.0
-
-#: Error scales (signal units) that map a tracking error to 1 (project defaults): 5 deg/s for
-#: body rates, 5 deg for attitude and sideslip.
+#: Error scales (signal units) that map a tracking error to 1 (:mod:`.signal_scales`: 5 deg/s
+#: for body rates, 5 deg for attitude and sideslip).
 DEFAULT_ERROR_SCALES: Mapping[str, float] = {
-    "p": 5 * _DEG, "q": 5 * _DEG, "r": 5 * _DEG,
-    "theta": 5 * _DEG, "phi": 5 * _DEG, "beta": 5 * _DEG,
+    **{c: BODY_RATE_SCALE_RAD_S for c in RATE_CHANNELS},
+    **{c: ATTITUDE_ERROR_SCALE_RAD for c in ATTITUDE_CHANNELS},
 }
 
 
@@ -35,10 +34,9 @@ class StepData:
 
     The env replaces the ``*_values`` lists (Python floats) every step before it evaluates the
     terms; the bound callables look them up on ``data`` at call time (never keep a list).
-    Python floats, not numpy arrays, because the terms are a few scalar operations each and
-    scalar arithmetic on numpy scalars costs several times more (measured by
-    ``ftfc-gym bench env``). The array properties return fresh float64 copies, for
-    vectorised use outside the hot path.
+    Python floats, not numpy arrays, because the terms are a few scalar operations each
+    (docs/benchmarks.md has the measurement). The array properties return fresh float64
+    copies, for vectorised use outside the hot path.
 
     Attributes:
         tracked: names of the tracked states, in the order of ``err_values``.
@@ -186,7 +184,7 @@ class StatePenalty:
 
     state: str = "beta"
     target: float = 0.0
-    scale: float = 5 * _DEG
+    scale: float = ATTITUDE_ERROR_SCALE_RAD
     weight: float = 0.1
     clip: float = 1.0
     name: str = "state_penalty"
@@ -237,4 +235,4 @@ def resolve_reward(spec: Sequence[Any] | None) -> tuple[RewardTerm, ...]:
 
 __all__ = ["DEFAULT_ERROR_SCALES", "DEFAULT_REWARD", "REWARD_TERMS", "ControlEffort",
            "ControlRate", "RewardTerm", "StatePenalty", "StepData", "Survival", "TrackingError",
-           "from_dict", "resolve_reward", "reward_term_from_dict"]
+           "resolve_reward", "reward_term_from_dict"]

@@ -25,7 +25,6 @@ evaluation applies exactly what training applied.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -33,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from ftfc_gym._config import strict_from_dict
+from ftfc_gym._config import FromDict
+from ftfc_gym.envs.signal_scales import BODY_RATE_SCALE_RAD_S
 
 __all__ = ["CHANNEL_SCALING", "DROPPED_CHANNELS", "TRANSFORM_VERSION", "ObservationActionTransform",
            "TransformConfig"]
@@ -49,7 +49,7 @@ _D = math.pi / 180.0
 #: Channels not listed (effector positions, actions, FDI report, throttle) map their layout
 #: bounds onto [-1, 1].
 CHANNEL_SCALING: Mapping[str, tuple[float, float]] = {
-    "p": (0.0, 5 * _D), "q": (0.0, 5 * _D), "r": (0.0, 5 * _D),          # rad/s
+    **{c: (0.0, BODY_RATE_SCALE_RAD_S) for c in ("p", "q", "r")},        # rad/s
     "err/p": (0.0, 1 * _D), "err/q": (0.0, 1 * _D), "err/r": (0.0, 1 * _D),
     "phi": (0.0, 30 * _D), "theta": (0.0, 10 * _D), "alpha": (3 * _D, 5 * _D),  # rad
     "beta": (0.0, 3 * _D), "gamma": (0.0, 5 * _D), "alphadot": (0.0, 5 * _D),
@@ -108,7 +108,7 @@ _TRIM_KEY = "trim_action"
 
 
 @dataclass(frozen=True)
-class TransformConfig:
+class TransformConfig(FromDict):
     """How observations are scaled and network outputs mapped to env actions.
 
     Attributes:
@@ -154,14 +154,6 @@ class TransformConfig:
                 raise ValueError(f"{name} must be a number in ({low:g}, {high:g}], got "
                                  f"{value!r}")
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> TransformConfig:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        return strict_from_dict(cls, data, "transform")
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable form (inverse of :meth:`from_dict`)."""
-        return dataclasses.asdict(self)
 
 
 def _channel_scaling(channel: str, low: float, high: float) -> tuple[float, float]:
