@@ -80,6 +80,16 @@ def _zero(env: Any, config: Any) -> Policy:
     return ZeroPolicy.from_env(env, config)
 
 
+def _identified(cls_name: str) -> Callable[[Any, Any], Any]:
+    """Factory of a model-based policy on the onboard model identified online
+    (:mod:`.identified_policy`)."""
+    def make(env: Any, config: Any) -> Any:
+        from . import identified_policy
+
+        return getattr(identified_policy, cls_name).from_env(env, config)
+    return make
+
+
 _BUILTIN: dict[str, tuple[Callable[[Any, Any], Policy], str]] = {
     "ndi-mpc": (_ndi_mpc, "NDI + MPC + control allocation (Joosten, van den Boom & Lombaerts "
                           "2008), onboard model with the FDI report"),
@@ -88,21 +98,11 @@ _BUILTIN: dict[str, tuple[Callable[[Any, Any], Policy], str]] = {
     "conventional": (_conventional, "classical autopilot: ganged surfaces, PID rate loops, "
                                     "stabiliser trim; not fault-tolerant"),
     "zero": (_zero, "trim hold: every effector stays at its episode-start position"),
+    "ndi-mpc-id": (_identified("NdiMpcIdPolicy"), "ndi-mpc on the onboard model identified "
+                   "online (two-step method, RLS with forgetting)"),
+    "ndi-pinv-id": (_identified("NdiPinvIdPolicy"), "ndi-pinv on the onboard model identified "
+                    "online"),
 }
-# --- issue 9: the model-based policies on the identified onboard model (identified_policy.py)
-def _identified(cls_name: str) -> Callable[[Any, Any], Any]:
-    def make(env: Any, config: Any) -> Any:
-        from . import identified_policy
-
-        return getattr(identified_policy, cls_name).from_env(env, config)
-    return make
-
-
-_BUILTIN["ndi-mpc-id"] = (_identified("NdiMpcIdPolicy"), "ndi-mpc on the onboard model "
-                          "identified online (two-step method, RLS with forgetting)")
-_BUILTIN["ndi-pinv-id"] = (_identified("NdiPinvIdPolicy"), "ndi-pinv on the onboard model "
-                           "identified online")
-# --- end issue 9
 
 
 POLICY_NAMES: tuple[str, ...] = (*_BUILTIN, *AGENTS)

@@ -250,7 +250,7 @@ class FlightControlEnv(gym.Env):
         self._scenario = sc = episode_scenario(base, self._overrides, self.control_dt, rng,
                                                self.fdi_observed)
         fc, dist = sc.flight_condition, sc.disturbances
-        # a fresh JSBSim instance per episode (about 5 ms): JSBSim carries rounding-level state
+        # a fresh JSBSim instance per episode: JSBSim carries rounding-level state
         # (engine spool, initial-condition object) from one trim to the next, and a fresh one
         # makes reset(seed) reproducible bit for bit
         plant = Plant(dt=self.plant_dt)
