@@ -89,3 +89,35 @@ def test_rate_faults_agent_beats_trim_hold_on_nominal_by_its_cards_margin():
     measured = zero_rec.episode["metrics"]["nmae_mean"] - rec.episode["metrics"]["nmae_mean"]
     assert margin > 0, f"the card says the agent does not beat zero ({margin:.4f})"
     assert measured > 0.5 * margin
+
+
+def test_a_cards_command_pins_the_settings_the_agent_was_trained_with():
+    """Regression: a card's command named only the recipe, so after the hyperparameter files
+    changed (axis-mixed expo action) it would have trained something else than the agent."""
+    import shlex
+
+    from ftfc_gym.envs.scaling import TransformConfig
+    from ftfc_gym.training.cards import pinned_hyperparams
+    from ftfc_gym.training.hyperparams import load_settings
+    from ftfc_gym.training.train import parse_assignments
+
+    recipe = AGENTS["sac-rate-nominal"]
+    now = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
+    assert pinned_hyperparams(now, recipe) == []
+    old = json.loads(json.dumps(now))
+    old["transform"] = TransformConfig(action_scale=0.25).to_dict()
+    old["kwargs"]["gamma"] = 0.98
+    opts = pinned_hyperparams(old, recipe)
+    values = parse_assignments(opts[1::2], "hyperparam")
+    again = load_settings(recipe.algorithm, recipe.env_id, recipe.backend, values)
+    assert again.transform == TransformConfig(action_scale=0.25)
+    assert again.kwargs["gamma"] == 0.98
+    # every shipped card's command parses and names the settings its agent was trained with
+    for name in shipped_agents():
+        card = json.loads((AGENTS_DIR / name / "card.json").read_text())
+        args = shlex.split(card["command"])
+        trained = card["training"]["settings"]
+        pins = [args[i + 1] for i, a in enumerate(args) if a == "--hyperparam"]
+        got = load_settings(AGENTS[name].algorithm, AGENTS[name].env_id, AGENTS[name].backend,
+                            parse_assignments(pins, "hyperparam"))
+        assert got.transform == TransformConfig.from_dict(trained["transform"]), name

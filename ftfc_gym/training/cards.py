@@ -193,6 +193,34 @@ def _bars(name: str, task: str, table: Sequence[Mapping[str, Any]], zero_nominal
     return bars
 
 
+def pinned_hyperparams(trained: Mapping[str, Any], recipe: Any) -> list[str]:
+    """``--hyperparam`` options that make a card's command train what the run trained.
+
+    ``trained`` is the run record's ``settings`` (:meth:`TrainingSettings.to_dict`). Every
+    algorithm keyword, ``n_envs`` and the wrapper's transform that differ from the package's
+    current hyperparameter file are pinned, so the command reproduces the agent after the
+    file's defaults change (an agent trained before a change keeps its own settings).
+    """
+    from ftfc_gym.envs.scaling import TransformConfig
+    from ftfc_gym.training.hyperparams import WRAPPER_NAME, load_settings
+
+    if not trained:
+        return []
+    now = load_settings(recipe.algorithm, recipe.env_id, recipe.backend)
+    out: list[str] = []
+    for key, value in dict(trained.get("kwargs") or {}).items():
+        if jsonable(now.kwargs.get(key)) != jsonable(value):
+            out += ["--hyperparam", f"{key}={json.dumps(jsonable(value))}"]
+    if "n_envs" in trained and int(trained["n_envs"]) != now.n_envs:
+        out += ["--hyperparam", f"n_envs={int(trained['n_envs'])}"]
+    if "transform" in trained:
+        then = TransformConfig.from_dict(trained["transform"])
+        if then != now.transform:
+            wrapper = [{WRAPPER_NAME: then.to_dict()}]
+            out += ["--hyperparam", f"env_wrapper={json.dumps(wrapper)}"]
+    return out
+
+
 def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS,
                scenarios: Sequence[str] | None = None) -> Path:
     """Copy the run's ``best.zip`` into the package as agent ``name`` and write its card.
@@ -232,7 +260,8 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         zero = zt[0]["nmae_mean"]
     reference = _reference_episode(name, recipe.env_id, recipe.task, fdi)
     command = shlex.join(recipe_command(recipe, f"results/agents/{name}",
-                                        record["trained_timesteps"]))
+                                        record["trained_timesteps"])
+                         + pinned_hyperparams(record.get("settings") or {}, recipe))
     card = {
         "name": name, "description": recipe.description, "algorithm": recipe.algorithm,
         "backend": recipe.backend, "env_id": recipe.env_id, "scenario": recipe.scenario,
