@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 from collections.abc import Mapping
 from typing import Literal
 
@@ -24,8 +25,8 @@ from ftfc_gym.guidance._common import wrap_pi
 
 from .observation import Measured, ObservationReader
 
-__all__ = ["ATTITUDE_LOOP", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S", "SIDESLIP_FILTER_S",
-           "CommandFilter", "RateIntegral", "RateReferenceSource", "attitude_loop_config",
+__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
+           "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel", "CommandFilter", "RateIntegral", "RateReferenceSource", "attitude_loop_config",
            "first_order_horizon"]
 
 ATTITUDE_LOOP = AttitudeToRatesConfig(k_theta=2.0, k_beta=2.0, p_max=math.radians(15.0),
@@ -141,21 +142,121 @@ the default sensor model, and the sideslip gain multiplies it into yaw-rate comm
 that noise by about a factor five and stays well inside the Dutch roll's ~6 s period)."""
 
 
+@dataclass(frozen=True)
+class AttitudeModelConfig:
+    """Limits of the attitude reference model (:class:`AttitudeReferenceModel`).
+
+    Attributes:
+        accel: (roll, pitch) Euler-angle acceleration limit of the model, rad/s² (> 0).
+        brake: (roll, pitch) deceleration the model plans its stop on the reference with,
+            rad/s² (> 0; below ``accel``, the margin absorbs the reference's own
+            deceleration, which the model cannot see coming).
+        rate: (roll, pitch) Euler-rate limit of the model, rad/s (> 0).
+        gain: (roll, pitch) bandwidth of the model's approach where it is not
+            acceleration-limited, rad/s (> 0).
+    """
+
+    accel: tuple[float, float] = (math.radians(4.0), math.radians(3.0))
+    brake: tuple[float, float] = (math.radians(1.5), math.radians(1.0))
+    rate: tuple[float, float] = (math.radians(8.0), math.radians(5.0))
+    gain: tuple[float, float] = (2.0, 2.0)
+
+    def __post_init__(self) -> None:
+        for name in ("accel", "brake", "rate", "gain"):
+            val = tuple(float(v) for v in getattr(self, name))
+            if len(val) != 2 or not all(math.isfinite(v) and v > 0.0 for v in val):
+                raise ValueError(f"{name} must be 2 positive values (roll, pitch), got "
+                                 f"{getattr(self, name)!r}")
+            object.__setattr__(self, name, val)
+
+
+ATTITUDE_MODEL = AttitudeModelConfig()
+"""Default limits of the attitude reference model (project default, see
+:class:`AttitudeReferenceModel`)."""
+
+
+class AttitudeReferenceModel:
+    """A rate- and acceleration-limited second-order model of the attitude reference.
+
+    Per Euler angle (bank ``phi``, pitch ``theta``) the model state ``(x_m, v_m)`` (rad,
+    rad/s) follows the raw reference ``r`` (its rate ``r_dot`` estimated by a backward
+    difference) without overshoot: the model asks for the relative rate
+    ``v_m - r_dot = sign(e) min(k |e|, sqrt(2 a |e|))``, ``e = r - x_m``, the largest rate
+    from which it can still stop on the reference at its acceleration limit ``a`` (the
+    switching curve of the time-optimal double integrator, with a linear law of bandwidth
+    ``k`` near the reference), bounds it by the rate limit and reaches it at no more than
+    ``a``. The outer loop then tracks ``(x_m, v_m)`` with ``v_m`` as feed-forward
+    (the time-scale separation of dynamic inversion: Snell, Enns & Garrard, "Nonlinear
+    inversion flight control for a supermaneuverable aircraft", J. Guidance, Control, and
+    Dynamics 15(4), 1992; the switching curve: the minimum-time control of a double
+    integrator, e.g. Kirk, "Optimal Control Theory", 1970), so the body-rate references it
+    produces stay within what the surfaces can follow and an authority-limited reversal does
+    not end in an overshoot.
+
+    Args:
+        config: the limits.
+        dt: control step, s.
+    """
+
+    def __init__(self, config: AttitudeModelConfig, dt: float) -> None:
+        self.config = config
+        self.dt = float(dt)
+        self._a = config.accel
+        self._ab = config.brake
+        self._k = config.gain
+        self._vmax = config.rate
+        self._x = [0.0, 0.0]
+        self._v = [0.0, 0.0]
+        self._prev: list[float] | None = None
+
+    def reset(self) -> None:
+        """Start again at the next reference (the model starts on it, at rest)."""
+        self._prev = None
+
+    def __call__(self, phi_ref: float, theta_ref: float) -> tuple[float, float, float, float]:
+        """Advance one step; returns ``(phi_m, phi_dot_m, theta_m, theta_dot_m)`` rad, rad/s."""
+        dt = self.dt
+        refs = (phi_ref, theta_ref)
+        if self._prev is None:
+            self._x = [phi_ref, theta_ref]
+            self._v = [0.0, 0.0]
+            self._prev = [phi_ref, theta_ref]
+            return phi_ref, 0.0, theta_ref, 0.0
+        for i in (0, 1):
+            r = refs[i]
+            r_dot = (wrap_pi(r - self._prev[i]) if i == 0 else r - self._prev[i]) / dt
+            e = wrap_pi(r - self._x[i]) if i == 0 else r - self._x[i]
+            a, k, vmax = self._a[i], self._k[i], self._vmax[i]
+            ae = abs(e)
+            rel = min(k * ae, math.sqrt(2.0 * self._ab[i] * ae))
+            v_des = r_dot + math.copysign(rel, e)
+            v_des = min(max(v_des, -vmax), vmax)
+            dv = min(max(v_des - self._v[i], -a * dt), a * dt)
+            self._v[i] += dv
+            self._x[i] += self._v[i] * dt
+            self._prev[i] = r
+        self._x[0] = wrap_pi(self._x[0])
+        return self._x[0], self._v[0], self._x[1], self._v[1]
+
+
 class RateReferenceSource:
     """The body-rate reference for the inner loop, from whatever the layout offers.
 
-    On the attitude task the reference's own Euler rates (its backward difference over one
-    control step, bounded by the rate limits) are fed forward into the inversion, and the
-    sideslip it feeds back is low-pass filtered (:data:`SIDESLIP_FILTER_S`).
+    On the attitude task the raw attitude reference first passes the
+    :class:`AttitudeReferenceModel`; the inversion tracks the model's attitude with the
+    model's Euler rates fed forward, and the sideslip it feeds back is low-pass filtered
+    (:data:`SIDESLIP_FILTER_S`).
 
     Args:
         reader: the observation reader of the environment.
         attitude: gains of the attitude -> rate inversion (attitude task); ``None``:
             :data:`ATTITUDE_LOOP`.
+        model: limits of the attitude reference model; ``None``: :data:`ATTITUDE_MODEL`.
     """
 
     def __init__(self, reader: ObservationReader,
-                 attitude: AttitudeToRatesConfig | None = None) -> None:
+                 attitude: AttitudeToRatesConfig | None = None,
+                 model: AttitudeModelConfig | None = None) -> None:
         self.reader = reader
         if reader.has_rate_reference:
             self.mode: Mode = "rates"
@@ -164,10 +265,14 @@ class RateReferenceSource:
         else:
             raise ValueError(f"the layout has neither 'ref_rates' nor 'ref_attitude' "
                              f"(keys: {list(reader.layout.keys)}); no reference to track")
-        self._inversion = (AttitudeToRates(attitude_loop_config(attitude))
-                           if self.mode == "attitude" else None)
+        self._inversion = None
+        self._model = None
+        if self.mode == "attitude":
+            cfg = attitude_loop_config(attitude)
+            self._inversion = AttitudeToRates(cfg)
+            self._model = AttitudeReferenceModel(model if model is not None else ATTITUDE_MODEL,
+                                                 reader.dt)
         self._ref = np.zeros(3)
-        self._prev_att: tuple[float, float] | None = None
         self._beta_f: float | None = None
         self._k_beta = reader.dt / (SIDESLIP_FILTER_S + reader.dt)
 
@@ -175,26 +280,13 @@ class RateReferenceSource:
         """Reset the outer loops (forget the previous attitude reference)."""
         if self._inversion is not None:
             self._inversion.reset()
-        self._prev_att = None
+        if self._model is not None:
+            self._model.reset()
         self._beta_f = None
-
-    def _feed_forward(self, theta_ref: float, phi_ref: float) -> tuple[float, float]:
-        """Euler-rate feed-forward of the attitude reference, rad/s: its backward difference
-        over one control step, bounded by the rate limits (0 at the first sample)."""
-        prev, self._prev_att = self._prev_att, (theta_ref, phi_ref)
-        if prev is None:
-            return 0.0, 0.0
-        cfg = self._inversion.config if self._inversion is not None else None
-        dt = self.reader.dt
-        q_max = cfg.q_max if cfg is not None else math.inf
-        p_max = cfg.p_max if cfg is not None else math.inf
-        theta_dot = min(max((theta_ref - prev[0]) / dt, -q_max), q_max)
-        phi_dot = min(max(wrap_pi(phi_ref - prev[1]) / dt, -p_max), p_max)
-        return theta_dot, phi_dot
 
     def __call__(self, obs: Mapping[str, np.ndarray], measured: Measured) -> np.ndarray:
         """Body-rate reference (3,) rad/s for this sample (a reused buffer)."""
-        if self._inversion is None:
+        if self._inversion is None or self._model is None:
             self._ref[:] = self.reader.rate_reference(obs)
             return self._ref
         theta_ref, phi_ref, beta_ref = self.reader.attitude_reference(obs).tolist()
@@ -203,9 +295,9 @@ class RateReferenceSource:
             self._beta_f + self._k_beta * (beta - self._beta_f))
         state = {"phi": measured.phi, "theta": measured.theta, "beta": self._beta_f,
                  "vtas": measured.vtas, "alpha": float(measured.model_state[3])}
-        theta_ff, phi_ff = self._feed_forward(theta_ref, phi_ref)
-        rates = self._inversion(state, theta_ref, phi_ref, beta_ref, theta_dot_ff=theta_ff,
-                                phi_dot_ff=phi_ff)
+        phi_m, phi_dot_m, theta_m, theta_dot_m = self._model(phi_ref, theta_ref)
+        rates = self._inversion(state, theta_m, phi_m, beta_ref, theta_dot_ff=theta_dot_m,
+                                phi_dot_ff=phi_dot_m)
         self._ref[0], self._ref[1], self._ref[2] = rates.p, rates.q, rates.r
         return self._ref
 
