@@ -14,21 +14,22 @@ Fallbacks (a failed or infeasible solve never raises; the one used is in the dia
 1. ``shifted_plan``: the MPC did not report solved: take the previous successful plan advanced
    one more sample (its deflection clipped into this sample's box, re-allocated towards the
    virtual input that plan predicted). Up to ``N - 1`` consecutive samples, and only while the
-   limits and FDI information are those the plan was made under: a plan made before a surface
-   jammed keeps moving it (the benchmark measured moment errors of 1.5 rad/s² that way). When
+   limits and FDI information are those the plan was made under (a plan made before a surface
+   jammed would keep moving it; ``docs/benchmarks.md`` has the moment errors measured). When
    the solver stopped on a limit (time, iterations, inaccurate) and the shifted plan misses its
    moment by more than 1e-4 rad/s², the step is re-planned as in 2 instead; a QP reported
    infeasible keeps the shifted plan.
 2. ``short_horizon``: no valid plan: the one-step problem (``N = 1``, merged cost), which is
-   always feasible and solves in a few tens of µs.
+   always feasible and small (``m + 3`` variables).
 3. ``pseudo_inverse``: that failed too: a first-order NDI law ``v = (r - x)/τ - f(x)``
    allocated by the saturated weighted pseudo-inverse.
 4. In ``two_stage`` a failed equality allocation QP falls back to the always-feasible weighted
    form (``weighted_qp``), then to the pseudo-inverse.
 
-When the limits or the FDI information change, OSQP's iterates are reset and the first solve
-starts cold: the previous plan and dual are wrong for the new constraints, and starting from them
-took about three times more iterations after the benchmark's jam at ``N = 20``.
+When the limits or the FDI information change (a rate limit by more than
+:data:`RATE_LIMIT_CHANGE_TOL`), OSQP's iterates are reset and the first solve starts cold: the
+previous plan and dual belong to other constraints (``docs/benchmarks.md`` has the iteration
+counts measured after a jam).
 """
 
 from __future__ import annotations
@@ -47,10 +48,17 @@ from .ndi_mpc_config import NdiMpcConfig
 from .pseudo_inverse import pseudo_inverse_allocate, redistribute
 from .rate_model import RateModel
 
-__all__ = ["Diagnostics", "NdiMpcCore"]
+__all__ = ["RATE_LIMIT_CHANGE_TOL", "Diagnostics", "NdiMpcCore"]
 
 _REFINE_TOL = 1e-9  # rad/s², moment error below which no re-allocation is done
 _SHIFT_MOMENT_TOL = 1e-4  # rad/s², a shifted plan missing its moment by more is replaced
+
+RATE_LIMIT_CHANGE_TOL = 0.05
+"""Relative change of a rate limit, since the limits the current plan was made under, that
+counts as a change of the limits (plan forgotten, OSQP cold-started; project default). The
+stabiliser's rate limit is scheduled on airspeed and moves a little every sample; the plan and
+OSQP's iterates stay good starting points for such a change (the QP converges to the same
+solution from any start), while a hydraulic derating (a factor of 2 and more) is a change."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,7 +80,8 @@ class Diagnostics:
             False means ``v`` lay (slightly) outside the attainable set.
         refactorisations: KKT factorisations of the MPC QP this step (0 when the previous one
             was reused, see :mod:`.mpc`).
-        limits_changed: the limits or FDI information differ from the previous step's.
+        limits_changed: the limits or FDI information differ from those the previous plan
+            was made under (rate limits by more than :data:`RATE_LIMIT_CHANGE_TOL`).
     """
 
     step_time_s: float
@@ -168,16 +177,28 @@ class NdiMpcCore:
         self._shift = 0
 
     def _limits_changed(self, limits: EffectorLimits) -> bool:
-        """True when ``limits`` differ from the previous step's (first step: False)."""
+        """True when ``limits`` differ from those the current plan was made under (first
+        step: False): any change of travel, effectiveness or availability, or a rate limit
+        moved by more than :data:`RATE_LIMIT_CHANGE_TOL` of its value then."""
         if limits is self._last_limits:
             return False
-        arrays = (limits.lower, limits.upper, limits.rate_incr, limits.rate_decr,
-                  limits.effectiveness, limits.available)
-        prev = self._last_arrays
-        changed = prev is not None and not all(
-            np.array_equal(a, b) for a, b in zip(arrays, prev, strict=True))
         self._last_limits = limits
-        self._last_arrays = tuple(a.copy() for a in arrays)
+        arrays = (limits.lower, limits.upper, limits.effectiveness, limits.available)
+        rates = (limits.rate_incr, limits.rate_decr)
+        prev = self._last_arrays
+        if prev is None:
+            changed = False
+        else:
+            changed = not all(np.array_equal(a, b) for a, b in zip(arrays, prev[:4],
+                                                                   strict=True))
+            if not changed:
+                for a, b in zip(rates, prev[4:], strict=True):
+                    if np.any(np.abs(a - b) > RATE_LIMIT_CHANGE_TOL * np.abs(b)):
+                        changed = True
+                        break
+                else:
+                    return False  # rates within the tolerance: keep the plan's reference
+        self._last_arrays = tuple(a.copy() for a in (*arrays, *rates))
         return changed
 
     def _fallback(

@@ -158,7 +158,7 @@ class AttitudeModelConfig:
 
     accel: tuple[float, float] = (math.radians(4.0), math.radians(3.0))
     brake: tuple[float, float] = (math.radians(1.5), math.radians(1.0))
-    rate: tuple[float, float] = (math.radians(8.0), math.radians(5.0))
+    rate: tuple[float, float] = (math.radians(7.0), math.radians(5.0))
     gain: tuple[float, float] = (2.0, 2.0)
 
     def __post_init__(self) -> None:
