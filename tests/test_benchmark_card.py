@@ -97,21 +97,18 @@ def test_conventional_flies_the_approach():
 
 
 # ------------------------------------------------------------------------ attitude loop
-#: Issue 12's target for ndi-mpc on nominal-attitude (mean nMAE). NOT MET: seed 0 scores
-#: 13.6 % with the shipped gains (bank 19 %, authority-limited by the ailerons; sideslip 21 %),
-#: down from 21.8 % before the attitude loop's feed-forward and coordination. The test guards
-#: what is achieved; ATTITUDE_TARGET is kept here so the gap stays visible.
+#: Issue 12's target for ndi-mpc on nominal-attitude (mean nMAE of pitch, bank, sideslip).
 ATTITUDE_TARGET = 0.05
-ATTITUDE_ACHIEVED_BOUND = 0.15
 
 
 def test_ndi_mpc_attitude_tracking_on_one_seed():
-    """ndi-mpc on nominal-attitude (the scenario as defined: calm), seed 0: better than before
-    the attitude loop (21.8 %) and than trim hold (about 34 %); the 5 % target is not met."""
+    """ndi-mpc on nominal-attitude (the scenario as defined: calm), seed 0, meets issue 12's
+    target: the attitude reference model keeps the bank reversals within the ailerons'
+    authority (before it, the linear loop behind the command filter overshot them by up to
+    15 deg: 13.6 % mean nMAE)."""
     ep = _fly("ndi-mpc", "nominal-attitude").episode
     assert ep["metrics"]["survived"]
-    assert ep["metrics"]["nmae_mean"] <= ATTITUDE_ACHIEVED_BOUND, ep["metrics"]["nmae_mean"]
-    assert ATTITUDE_TARGET < ATTITUDE_ACHIEVED_BOUND
+    assert ep["metrics"]["nmae_mean"] <= ATTITUDE_TARGET, ep["metrics"]["nmae_mean"]
 
 
 # ------------------------------------------------------------------------ spread

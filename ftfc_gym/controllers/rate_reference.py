@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -26,7 +26,8 @@ from ftfc_gym.guidance._common import wrap_pi
 from .observation import Measured, ObservationReader
 
 __all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
-           "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel", "CommandFilter", "RateIntegral", "RateReferenceSource", "attitude_loop_config",
+           "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel",
+           "CommandFilter", "RateIntegral", "RateReferenceSource", "attitude_loop_config",
            "first_order_horizon"]
 
 ATTITUDE_LOOP = AttitudeToRatesConfig(k_theta=2.0, k_beta=2.0, p_max=math.radians(15.0),
@@ -45,10 +46,10 @@ defaults, measured on ``nominal-attitude``, issue 12). Against the guidance's ge
   yaw channel's acceleration limit makes a high-gain sideslip loop rate-limited, and a 0.1 deg/s
   change of the roll-rate limit flipped the same gains between 5.7 % and 21.8 %; in light
   turbulence they oscillated or departed;
-* roll-rate limit 15 deg/s (not 10): the Dally & van Kampen bank reversal (30 deg in 4 s) peaks
-  at 12 deg/s; the ailerons give about 8 deg/s at FC5, so roll stays authority-limited (bank
-  nMAE 11-19 % in every variant measured). With these gains ndi-mpc scores 13.6 % mean nMAE on
-  ``nominal-attitude`` (calm, seed 0): issue 12's 5 % target is not met.
+* roll-rate limit 15 deg/s (not 10): a bound on the bank loop's output; the bank reference
+  itself is shaped by :data:`ATTITUDE_MODEL` (7 deg/s, below what the ailerons hold at FC5),
+  which keeps the Dally & van Kampen bank reversals (30 deg in 4 s, 12 deg/s peak) within the
+  ailerons' authority (the figures are in ``docs/controllers.md``).
 """
 
 
@@ -171,8 +172,19 @@ class AttitudeModelConfig:
 
 
 ATTITUDE_MODEL = AttitudeModelConfig()
-"""Default limits of the attitude reference model (project default, see
-:class:`AttitudeReferenceModel`)."""
+"""Limits of the attitude reference model of the model-based policies (project defaults,
+measured on ``nominal-attitude``, issue 12; ``docs/controllers.md`` has the figures):
+
+* roll acceleration 4 deg/s²: below the command filter's roll limit
+  (``POLICY_ACCEL_LIMIT``, 0.08 rad/s² = 4.6 deg/s²), so that the filter does not lag the model
+  and the bank loop's corrections keep some margin; with 6 deg/s² the filter lagged and the
+  aircraft overshot again;
+* roll rate 7 deg/s: the ailerons alone hold about 11 deg/s at FC5, and close to that rate they
+  have little acceleration left to stop the roll; braking planned at 1.5 deg/s², well below
+  the model's own limit, absorbs the reference's deceleration at the end of each reversal;
+* pitch 3 deg/s², 5 deg/s and braking at 1 deg/s²: the 747's pitch steps are well within the
+  elevators' authority.
+"""
 
 
 class AttitudeReferenceModel:
