@@ -208,7 +208,7 @@ class NdiMpcQP:
         self._dyn_l = self._l[:n_dyn].reshape(n_h, 3)
         self._travel_l = self._l[n_dyn + m:self._rate0].reshape(n_h - 1, m)
         self._travel_u = self._u[n_dyn + m:self._rate0].reshape(n_h - 1, m)
-        self._travel_key: tuple[np.ndarray, np.ndarray] | None = None
+        self._travel_key: tuple[bytes, bytes] | None = None
         self._q_nu = self._qvec[n_u:].reshape(n_h, 3)
         self._g_used = np.broadcast_to(g_nominal, (n_h, 3, m)).copy()
         self._g_scale = float(np.max(np.abs(g_nominal)))
@@ -223,8 +223,9 @@ class NdiMpcQP:
     def _set_rate_rows(self, rate_incr: np.ndarray, rate_decr: np.ndarray) -> None:
         if self.horizon > 1:
             lo, hi = widen_narrow(-rate_decr * self.dt, rate_incr * self.dt)
-            self._l[self._rate0:] = np.tile(lo, self.horizon - 1)
-            self._u[self._rate0:] = np.tile(hi, self.horizon - 1)
+            shape = (self.horizon - 1, self.m)
+            self._l[self._rate0:].reshape(shape)[:] = lo  # views: every row the same
+            self._u[self._rate0:].reshape(shape)[:] = hi
 
     def solve(
         self,
@@ -293,13 +294,12 @@ class NdiMpcQP:
         lb[b0:b0 + m] = box0.qp_lower
         ub[b0:b0 + m] = box0.qp_upper
         if n_h > 1:
-            key = self._travel_key
-            if key is None or not (np.array_equal(key[0], travel_lower)
-                                   and np.array_equal(key[1], travel_upper)):
+            key = (travel_lower.tobytes(), travel_upper.tobytes())
+            if key != self._travel_key:
                 tlo, thi = widen_narrow(travel_lower, travel_upper)
                 self._travel_l[:] = tlo
                 self._travel_u[:] = thi
-                self._travel_key = (travel_lower.copy(), travel_upper.copy())
+                self._travel_key = key
             rkey = (rate_incr.tobytes(), rate_decr.tobytes())
             if rkey != self._rates_key:
                 self._set_rate_rows(rate_incr, rate_decr)

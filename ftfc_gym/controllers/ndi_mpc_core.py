@@ -168,7 +168,7 @@ class NdiMpcCore:
         if self._alloc is not None:
             self._alloc.cold_start()
         self._last_limits: EffectorLimits | None = None
-        self._last_arrays: tuple[np.ndarray, ...] | None = None
+        self._last_arrays: tuple[object, ...] | None = None
 
     def _forget_plan(self) -> None:
         self._plan_x: np.ndarray | None = None
@@ -183,22 +183,22 @@ class NdiMpcCore:
         if limits is self._last_limits:
             return False
         self._last_limits = limits
-        arrays = (limits.lower, limits.upper, limits.effectiveness, limits.available)
+        key = b"".join(a.tobytes() for a in (limits.lower, limits.upper, limits.effectiveness,
+                                             limits.available))
         rates = (limits.rate_incr, limits.rate_decr)
         prev = self._last_arrays
         if prev is None:
             changed = False
+        elif key != prev[0]:
+            changed = True
         else:
-            changed = not all(np.array_equal(a, b) for a, b in zip(arrays, prev[:4],
-                                                                   strict=True))
-            if not changed:
-                for a, b in zip(rates, prev[4:], strict=True):
-                    if np.any(np.abs(a - b) > RATE_LIMIT_CHANGE_TOL * np.abs(b)):
-                        changed = True
-                        break
-                else:
-                    return False  # rates within the tolerance: keep the plan's reference
-        self._last_arrays = tuple(a.copy() for a in (*arrays, *rates))
+            for a, b in zip(rates, prev[1:], strict=True):
+                if np.any(np.abs(a - b) > RATE_LIMIT_CHANGE_TOL * np.abs(b)):
+                    changed = True
+                    break
+            else:
+                return False  # rates within the tolerance: keep the plan's reference
+        self._last_arrays = (key, *(a.copy() for a in rates))
         return changed
 
     def _fallback(
