@@ -274,3 +274,28 @@ def test_time_limit_zero_disables_the_limit():
 
     assert OsqpSettings(time_limit=0.0).as_kwargs()["time_limit"] == OSQP_NO_TIME_LIMIT
     assert OsqpSettings(time_limit=2e-3).as_kwargs()["time_limit"] == 2e-3
+
+
+def test_a_rate_limit_moving_a_little_keeps_the_plan(limits):
+    """Regression: the stabiliser's rate limit is scheduled on airspeed, so a new limits object
+    with a slightly different rate arrived every sample, and each one cold-started OSQP and
+    dropped the plan (about three times the iterations over a campaign episode). A small drift
+    keeps the plan; a derating by half is a change."""
+    model = synthetic_747_rate_model()
+    core = _core(limits, horizon=10)
+    x, u = np.zeros(3), np.zeros(11)
+    diags = []
+    for k in range(40):
+        scale = np.ones(11)
+        scale[8] = 1.0 + 0.001 * k  # the stabiliser, drifting 0.1 % per sample (4 % in all)
+        lim = EffectorLimits(limits.lower, limits.upper, limits.rate_incr * scale,
+                             limits.rate_decr * scale, limits.effectiveness, limits.available)
+        u, d = core.step(model, x, STEP, u, lim)
+        x = model.step(x, u, DT, substeps=1)
+        diags.append(d)
+    assert not any(d.limits_changed for d in diags)
+    assert core.plan is not None
+    derated = EffectorLimits(limits.lower, limits.upper, 0.5 * lim.rate_incr,
+                             0.5 * lim.rate_decr, limits.effectiveness, limits.available)
+    _, d = core.step(model, x, STEP, u, derated)
+    assert d.limits_changed
