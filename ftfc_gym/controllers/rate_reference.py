@@ -3,11 +3,13 @@
 * rate task: the environment's ``ref_rates`` (rad/s);
 * manoeuvre task: the environment's ``ref_rates`` too (the environment runs the manoeuvre's
   guidance, :class:`ftfc_gym.guidance.Guidance`, and publishes its rate references);
-* attitude task: ``ref_attitude`` (theta, phi, beta, rad) turned into body-rate references by
-  kinematic inversion (:class:`ftfc_gym.guidance.AttitudeToRates`).
+* attitude task: ``ref_attitude`` (theta, phi, beta, rad) shaped by a rate- and
+  acceleration-limited attitude reference model (:class:`AttitudeReferenceModel`) and turned
+  into body-rate references by kinematic inversion (:class:`ftfc_gym.guidance.AttitudeToRates`)
+  with the model's Euler rates fed forward.
 
-The layout offers no preview of future references, so the reference is held over the MPC
-horizon (:meth:`RateReferenceSource.horizon` shapes it with a first-order reference model).
+The layout offers no preview of future references, so the policies hold the rate reference
+over the MPC horizon, behind a :class:`CommandFilter`, shaped by :func:`first_order_horizon`.
 """
 
 from __future__ import annotations
