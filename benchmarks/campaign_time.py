@@ -9,8 +9,10 @@ time to other jobs on a shared machine, though not immune) and wall time. The es
 ``compare --episodes E --workers W`` is the CPU time summed over the flown episodes, times
 ``E``, divided by ``W`` (the runner keeps ``W`` worker processes busy, longest jobs first, so
 the packing loss is small against a campaign of many episodes); scenarios not flown are
-extrapolated from the CPU time per simulated second of the flown ones of the same task. It
-excludes the runner's start-up and the card, a few seconds.
+extrapolated from the CPU time per simulated second of the flown ones of the same task. A
+one-second episode per policy first takes the one-off start-up (imports, the first JSBSim
+load) out of the timing; the estimate excludes the runner's start-up and the card, a few
+seconds.
 
 Run it on a quiet machine for a figure to quote; on a loaded one, label it so.
 """
@@ -79,6 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     policies = [p for p in args.policies.split(",") if p]
     scenarios = (fixed_scenarios() if args.scenarios == "all"
                  else [s for s in args.scenarios.split(",") if s])
+    for p in policies:  # one-off start-up (imports, first JSBSim load) outside the timing
+        fly_episode(EvaluationJob(p, default_env_id(scenarios[0]), scenarios[0], 0,
+                                  {"duration_s": 1.0}, None), keep_trajectory=False)
     rows = []
     for s in scenarios:
         for p in policies:
