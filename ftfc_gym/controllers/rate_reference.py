@@ -3,11 +3,13 @@
 * rate task: the environment's ``ref_rates`` (rad/s);
 * manoeuvre task: the environment's ``ref_rates`` too (the environment runs the manoeuvre's
   guidance, :class:`ftfc_gym.guidance.Guidance`, and publishes its rate references);
-* attitude task: ``ref_attitude`` (theta, phi, beta, rad) turned into body-rate references by
-  kinematic inversion (:class:`ftfc_gym.guidance.AttitudeToRates`).
+* attitude task: ``ref_attitude`` (theta, phi, beta, rad) shaped by a rate- and
+  acceleration-limited attitude reference model (:class:`AttitudeReferenceModel`) and turned
+  into body-rate references by kinematic inversion (:class:`ftfc_gym.guidance.AttitudeToRates`)
+  with the model's Euler rates fed forward.
 
-The layout offers no preview of future references, so the reference is held over the MPC
-horizon (:meth:`RateReferenceSource.horizon` shapes it with a first-order reference model).
+The layout offers no preview of future references, so the policies hold the rate reference
+over the MPC horizon, behind a :class:`CommandFilter`, shaped by :func:`first_order_horizon`.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -24,7 +27,8 @@ from ftfc_gym.guidance._common import wrap_pi
 
 from .observation import Measured, ObservationReader
 
-__all__ = ["ATTITUDE_LOOP", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S", "SIDESLIP_FILTER_S",
+__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
+           "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel",
            "CommandFilter", "RateIntegral", "RateReferenceSource", "attitude_loop_config",
            "first_order_horizon"]
 
@@ -44,10 +48,10 @@ defaults, measured on ``nominal-attitude``, issue 12). Against the guidance's ge
   yaw channel's acceleration limit makes a high-gain sideslip loop rate-limited, and a 0.1 deg/s
   change of the roll-rate limit flipped the same gains between 5.7 % and 21.8 %; in light
   turbulence they oscillated or departed;
-* roll-rate limit 15 deg/s (not 10): the Dally & van Kampen bank reversal (30 deg in 4 s) peaks
-  at 12 deg/s; the ailerons give about 8 deg/s at FC5, so roll stays authority-limited (bank
-  nMAE 11-19 % in every variant measured). With these gains ndi-mpc scores 13.6 % mean nMAE on
-  ``nominal-attitude`` (calm, seed 0): issue 12's 5 % target is not met.
+* roll-rate limit 15 deg/s (not 10): a bound on the bank loop's output; the bank reference
+  itself is shaped by :data:`ATTITUDE_MODEL` (7 deg/s, below what the ailerons hold at FC5),
+  which keeps the Dally & van Kampen bank reversals (30 deg in 4 s, 12 deg/s peak) within the
+  ailerons' authority (the figures are in ``docs/controllers.md``).
 """
 
 
@@ -141,21 +145,132 @@ the default sensor model, and the sideslip gain multiplies it into yaw-rate comm
 that noise by about a factor five and stays well inside the Dutch roll's ~6 s period)."""
 
 
+@dataclass(frozen=True)
+class AttitudeModelConfig:
+    """Limits of the attitude reference model (:class:`AttitudeReferenceModel`).
+
+    Attributes:
+        accel: (roll, pitch) Euler-angle acceleration limit of the model, rad/s² (> 0).
+        brake: (roll, pitch) deceleration the model plans its stop on the reference with,
+            rad/s² (> 0; below ``accel``, the margin absorbs the reference's own
+            deceleration, which the model cannot see coming).
+        rate: (roll, pitch) Euler-rate limit of the model, rad/s (> 0).
+        gain: (roll, pitch) bandwidth of the model's approach where it is not
+            acceleration-limited, rad/s (> 0).
+    """
+
+    accel: tuple[float, float] = (math.radians(4.0), math.radians(3.0))
+    brake: tuple[float, float] = (math.radians(1.5), math.radians(1.0))
+    rate: tuple[float, float] = (math.radians(7.0), math.radians(5.0))
+    gain: tuple[float, float] = (2.0, 2.0)
+
+    def __post_init__(self) -> None:
+        for name in ("accel", "brake", "rate", "gain"):
+            val = tuple(float(v) for v in getattr(self, name))
+            if len(val) != 2 or not all(math.isfinite(v) and v > 0.0 for v in val):
+                raise ValueError(f"{name} must be 2 positive values (roll, pitch), got "
+                                 f"{getattr(self, name)!r}")
+            object.__setattr__(self, name, val)
+
+
+ATTITUDE_MODEL = AttitudeModelConfig()
+"""Limits of the attitude reference model of the model-based policies (project defaults,
+measured on ``nominal-attitude``, issue 12; ``docs/controllers.md`` has the figures):
+
+* roll acceleration 4 deg/s²: below the command filter's roll limit
+  (``POLICY_ACCEL_LIMIT``, 0.08 rad/s² = 4.6 deg/s²), so that the filter does not lag the model
+  and the bank loop's corrections keep some margin; with 6 deg/s² the filter lagged and the
+  aircraft overshot again;
+* roll rate 7 deg/s: the ailerons alone hold about 11 deg/s at FC5, and close to that rate they
+  have little acceleration left to stop the roll; braking planned at 1.5 deg/s², well below
+  the model's own limit, absorbs the reference's deceleration at the end of each reversal;
+* pitch 3 deg/s², 5 deg/s and braking at 1 deg/s²: the 747's pitch steps are well within the
+  elevators' authority.
+"""
+
+
+class AttitudeReferenceModel:
+    """A rate- and acceleration-limited second-order model of the attitude reference.
+
+    Per Euler angle (bank ``phi``, pitch ``theta``) the model state ``(x_m, v_m)`` (rad,
+    rad/s) follows the raw reference ``r`` (its rate ``r_dot`` estimated by a backward
+    difference) without overshoot: the model asks for the relative rate
+    ``v_m - r_dot = sign(e) min(k |e|, sqrt(2 a |e|))``, ``e = r - x_m``, the largest rate
+    from which it can still stop on the reference at its acceleration limit ``a`` (the
+    switching curve of the time-optimal double integrator, with a linear law of bandwidth
+    ``k`` near the reference), bounds it by the rate limit and reaches it at no more than
+    ``a``. The outer loop then tracks ``(x_m, v_m)`` with ``v_m`` as feed-forward
+    (the time-scale separation of dynamic inversion: Snell, Enns & Garrard, "Nonlinear
+    inversion flight control for a supermaneuverable aircraft", J. Guidance, Control, and
+    Dynamics 15(4), 1992; the switching curve: the minimum-time control of a double
+    integrator, e.g. Kirk, "Optimal Control Theory", 1970), so the body-rate references it
+    produces stay within what the surfaces can follow and an authority-limited reversal does
+    not end in an overshoot.
+
+    Args:
+        config: the limits.
+        dt: control step, s.
+    """
+
+    def __init__(self, config: AttitudeModelConfig, dt: float) -> None:
+        self.config = config
+        self.dt = float(dt)
+        self._a = config.accel
+        self._ab = config.brake
+        self._k = config.gain
+        self._vmax = config.rate
+        self._x = [0.0, 0.0]
+        self._v = [0.0, 0.0]
+        self._prev: list[float] | None = None
+
+    def reset(self) -> None:
+        """Start again at the next reference (the model starts on it, at rest)."""
+        self._prev = None
+
+    def __call__(self, phi_ref: float, theta_ref: float) -> tuple[float, float, float, float]:
+        """Advance one step; returns ``(phi_m, phi_dot_m, theta_m, theta_dot_m)`` rad, rad/s."""
+        dt = self.dt
+        refs = (phi_ref, theta_ref)
+        if self._prev is None:
+            self._x = [phi_ref, theta_ref]
+            self._v = [0.0, 0.0]
+            self._prev = [phi_ref, theta_ref]
+            return phi_ref, 0.0, theta_ref, 0.0
+        for i in (0, 1):
+            r = refs[i]
+            r_dot = (wrap_pi(r - self._prev[i]) if i == 0 else r - self._prev[i]) / dt
+            e = wrap_pi(r - self._x[i]) if i == 0 else r - self._x[i]
+            a, k, vmax = self._a[i], self._k[i], self._vmax[i]
+            ae = abs(e)
+            rel = min(k * ae, math.sqrt(2.0 * self._ab[i] * ae))
+            v_des = r_dot + math.copysign(rel, e)
+            v_des = min(max(v_des, -vmax), vmax)
+            dv = min(max(v_des - self._v[i], -a * dt), a * dt)
+            self._v[i] += dv
+            self._x[i] += self._v[i] * dt
+            self._prev[i] = r
+        self._x[0] = wrap_pi(self._x[0])
+        return self._x[0], self._v[0], self._x[1], self._v[1]
+
+
 class RateReferenceSource:
     """The body-rate reference for the inner loop, from whatever the layout offers.
 
-    On the attitude task the reference's own Euler rates (its backward difference over one
-    control step, bounded by the rate limits) are fed forward into the inversion, and the
-    sideslip it feeds back is low-pass filtered (:data:`SIDESLIP_FILTER_S`).
+    On the attitude task the raw attitude reference first passes the
+    :class:`AttitudeReferenceModel`; the inversion tracks the model's attitude with the
+    model's Euler rates fed forward, and the sideslip it feeds back is low-pass filtered
+    (:data:`SIDESLIP_FILTER_S`).
 
     Args:
         reader: the observation reader of the environment.
         attitude: gains of the attitude -> rate inversion (attitude task); ``None``:
             :data:`ATTITUDE_LOOP`.
+        model: limits of the attitude reference model; ``None``: :data:`ATTITUDE_MODEL`.
     """
 
     def __init__(self, reader: ObservationReader,
-                 attitude: AttitudeToRatesConfig | None = None) -> None:
+                 attitude: AttitudeToRatesConfig | None = None,
+                 model: AttitudeModelConfig | None = None) -> None:
         self.reader = reader
         if reader.has_rate_reference:
             self.mode: Mode = "rates"
@@ -164,10 +279,14 @@ class RateReferenceSource:
         else:
             raise ValueError(f"the layout has neither 'ref_rates' nor 'ref_attitude' "
                              f"(keys: {list(reader.layout.keys)}); no reference to track")
-        self._inversion = (AttitudeToRates(attitude_loop_config(attitude))
-                           if self.mode == "attitude" else None)
+        self._inversion = None
+        self._model = None
+        if self.mode == "attitude":
+            cfg = attitude_loop_config(attitude)
+            self._inversion = AttitudeToRates(cfg)
+            self._model = AttitudeReferenceModel(model if model is not None else ATTITUDE_MODEL,
+                                                 reader.dt)
         self._ref = np.zeros(3)
-        self._prev_att: tuple[float, float] | None = None
         self._beta_f: float | None = None
         self._k_beta = reader.dt / (SIDESLIP_FILTER_S + reader.dt)
 
@@ -175,26 +294,13 @@ class RateReferenceSource:
         """Reset the outer loops (forget the previous attitude reference)."""
         if self._inversion is not None:
             self._inversion.reset()
-        self._prev_att = None
+        if self._model is not None:
+            self._model.reset()
         self._beta_f = None
-
-    def _feed_forward(self, theta_ref: float, phi_ref: float) -> tuple[float, float]:
-        """Euler-rate feed-forward of the attitude reference, rad/s: its backward difference
-        over one control step, bounded by the rate limits (0 at the first sample)."""
-        prev, self._prev_att = self._prev_att, (theta_ref, phi_ref)
-        if prev is None:
-            return 0.0, 0.0
-        cfg = self._inversion.config if self._inversion is not None else None
-        dt = self.reader.dt
-        q_max = cfg.q_max if cfg is not None else math.inf
-        p_max = cfg.p_max if cfg is not None else math.inf
-        theta_dot = min(max((theta_ref - prev[0]) / dt, -q_max), q_max)
-        phi_dot = min(max(wrap_pi(phi_ref - prev[1]) / dt, -p_max), p_max)
-        return theta_dot, phi_dot
 
     def __call__(self, obs: Mapping[str, np.ndarray], measured: Measured) -> np.ndarray:
         """Body-rate reference (3,) rad/s for this sample (a reused buffer)."""
-        if self._inversion is None:
+        if self._inversion is None or self._model is None:
             self._ref[:] = self.reader.rate_reference(obs)
             return self._ref
         theta_ref, phi_ref, beta_ref = self.reader.attitude_reference(obs).tolist()
@@ -203,9 +309,9 @@ class RateReferenceSource:
             self._beta_f + self._k_beta * (beta - self._beta_f))
         state = {"phi": measured.phi, "theta": measured.theta, "beta": self._beta_f,
                  "vtas": measured.vtas, "alpha": float(measured.model_state[3])}
-        theta_ff, phi_ff = self._feed_forward(theta_ref, phi_ref)
-        rates = self._inversion(state, theta_ref, phi_ref, beta_ref, theta_dot_ff=theta_ff,
-                                phi_dot_ff=phi_ff)
+        phi_m, phi_dot_m, theta_m, theta_dot_m = self._model(phi_ref, theta_ref)
+        rates = self._inversion(state, theta_m, phi_m, beta_ref, theta_dot_ff=theta_dot_m,
+                                phi_dot_ff=phi_dot_m)
         self._ref[0], self._ref[1], self._ref[2] = rates.p, rates.q, rates.r
         return self._ref
 
