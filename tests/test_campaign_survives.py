@@ -121,8 +121,9 @@ def test_ray_backend_survives_a_crashing_worker(bad_module, tmp_path):
         jobs = _jobs("zero", "bad_policies:Exits", "bad_policies:Blocks")
         jobs.append(EvaluationJob("zero", RATE, "nominal", seed=1, env_kwargs=SHORT))
         with pytest.raises(EvaluationFailed) as info:
+            # generous: a healthy one-second episode must never hit it on a loaded machine
             run_jobs(jobs, backend="ray", results_dir=tmp_path / "ray", progress=False,
-                     episode_timeout_s=15.0)
+                     episode_timeout_s=40.0)
     finally:
         ray.shutdown()
     kinds = {f.job.policy: f.kind for f in info.value.failures}

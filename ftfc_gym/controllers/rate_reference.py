@@ -35,23 +35,18 @@ __all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_D
 ATTITUDE_LOOP = AttitudeToRatesConfig(k_theta=2.0, k_beta=2.0, p_max=math.radians(15.0),
                                       roll_about_velocity_vector=True)
 """Attitude -> body-rate gains of the model-based policies on the attitude task (project
-defaults, measured on ``nominal-attitude``, issue 12). Against the guidance's generic defaults:
+defaults; the measurements behind them are in ``docs/controllers.md``). Against the guidance's
+generic defaults:
 
 * pitch bandwidth 2 rad/s (not 0.8): with the reference's own rate fed forward (see
   :class:`RateReferenceSource`) the pitch error is the inner loop's lag, which this shortens;
-  the inner pitch loop is a 0.3 s first-order response behind the command filter's pitch
-  acceleration limit;
 * sideslip gain 2 rad/s (not 0.5) with the roll about the velocity vector
-  (``r += phi_dot tan(alpha)``): rolling about the body axis at FC5's 7 deg angle of attack
-  turned 3-4 deg of it into sideslip at every bank reversal (sideslip nMAE 49 %). Gains of
-  3-8 rad/s scored better in some calm runs (mean nMAE down to 4.8 %) but were not robust: the
-  yaw channel's acceleration limit makes a high-gain sideslip loop rate-limited, and a 0.1 deg/s
-  change of the roll-rate limit flipped the same gains between 5.7 % and 21.8 %; in light
-  turbulence they oscillated or departed;
+  (``r += phi_dot tan(alpha)``), so that a bank reversal at a high angle of attack does not
+  turn into sideslip; higher gains make the sideslip loop rate-limited by the yaw channel's
+  acceleration limit, and oscillate in turbulence;
 * roll-rate limit 15 deg/s (not 10): a bound on the bank loop's output; the bank reference
-  itself is shaped by :data:`ATTITUDE_MODEL` (7 deg/s, below what the ailerons hold at FC5),
-  which keeps the Dally & van Kampen bank reversals (30 deg in 4 s, 12 deg/s peak) within the
-  ailerons' authority (the figures are in ``docs/controllers.md``).
+  itself is shaped by :data:`ATTITUDE_MODEL`, which keeps the bank reversals within the
+  ailerons' authority.
 """
 
 
@@ -174,16 +169,15 @@ class AttitudeModelConfig:
 
 
 ATTITUDE_MODEL = AttitudeModelConfig()
-"""Limits of the attitude reference model of the model-based policies (project defaults,
-measured on ``nominal-attitude``, issue 12; ``docs/controllers.md`` has the figures):
+"""Limits of the attitude reference model of the model-based policies (project defaults;
+the measurements behind them are in ``docs/controllers.md``):
 
 * roll acceleration 4 deg/s²: below the command filter's roll limit
   (``POLICY_ACCEL_LIMIT``, 0.08 rad/s² = 4.6 deg/s²), so that the filter does not lag the model
-  and the bank loop's corrections keep some margin; with 6 deg/s² the filter lagged and the
-  aircraft overshot again;
-* roll rate 7 deg/s: the ailerons alone hold about 11 deg/s at FC5, and close to that rate they
-  have little acceleration left to stop the roll; braking planned at 1.5 deg/s², well below
-  the model's own limit, absorbs the reference's deceleration at the end of each reversal;
+  and the bank loop's corrections keep some margin;
+* roll rate 7 deg/s: below what the ailerons alone hold at FC5, so that they keep some
+  acceleration to stop the roll; braking planned at 1.5 deg/s², below the model's own limit,
+  absorbs the reference's deceleration at the end of each reversal;
 * pitch 3 deg/s², 5 deg/s and braking at 1 deg/s²: the 747's pitch steps are well within the
   elevators' authority.
 """
