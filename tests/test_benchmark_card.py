@@ -16,9 +16,11 @@ from ftfc_gym.assessment import load_criteria
 from ftfc_gym.assessment import metrics as m
 from ftfc_gym.evaluation.card import (
     card_markdown,
+    cell_differences,
     cell_stats,
     metric_stats,
     separating_scenarios,
+    separation_targets,
     spread_table,
     write_card,
 )
@@ -162,6 +164,15 @@ def test_card_matrix_pass_rates_and_separation(tmp_path):
     assert "`ndi-mpc`: yes" in md and "`conventional`: no" in md
     assert "`sac:agent.zip`: no" in md
     assert "`ndi-mpc` passes, `conventional` fails: 1 (a)" in md
+    t = separation_targets(results)
+    assert t.separating == ("a",) and t.fault_tolerant_fails == () and not t.met
+    assert t.summary() in md and "on 1 scenario(s) (target >= 6)" in t.summary()
+    rl = separation_targets(results, "sac:agent.zip", "conventional")
+    assert rl.separating == ("a",) and rl.fault_tolerant_fails == ("b",)
+    with pytest.raises(ValueError, match="not in the results"):
+        separation_targets(results, "ndi-pinv")
+    diff = cell_differences(results, "ndi-mpc", "conventional")
+    assert diff["a"][0] == pytest.approx(2 / 3) and diff["a"][1] == pytest.approx(-0.18)
     assert "| `ndi-mpc` | 2/3 (67 %)" in spread_table([results[3]])
     files = write_card(results, tmp_path)
     assert [f.name for f in files] == ["card.md", "card.png", "card.json"]
@@ -181,6 +192,11 @@ def test_separating_count_from_a_compare_run(tmp_path):
     sep = separating_scenarios(results, "ndi-mpc", "conventional")
     assert sep == [s for s in SEPARATING_PROBE
                    if passed[(s, "ndi-mpc")] and not passed[(s, "conventional")]]
+    targets = separation_targets(results)
+    assert list(targets.separating) == sep
+    assert list(targets.fault_tolerant_fails) == [s for s in SEPARATING_PROBE
+                                                  if not passed[(s, "ndi-mpc")]]
+    assert targets.summary() in (tmp_path / "card.md").read_text()
     assert "engine-failure" not in sep and passed[("engine-failure", "ndi-mpc")]
     card = (tmp_path / "card.md").read_text()
     line = f"`ndi-mpc` passes, `conventional` fails: {len(sep)}"

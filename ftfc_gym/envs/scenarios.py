@@ -465,6 +465,7 @@ def _catalogue() -> dict[str, Callable[[], Scenario | ScenarioDistribution]]:
         # docs/benchmark-scenarios.md; travel and rate limits are those of the effector table
         # (b747-public-data.md section 5, public proxy values for the -100/-200).
         **_graded_scenarios(faults, sc),
+        **_combinations(faults, sc),
         "random-rate": lambda: ScenarioDistribution(
             "random-rate", task="rate", fault_kinds=("none",),
             description="nominal rate tracking, random doublets and flight conditions"),
@@ -568,6 +569,13 @@ GRADED_ONSET_S = 5.0
 and reported, well before the aggressive doublet at 12 s)."""
 
 
+def _combinations(faults: Callable[..., Callable[[], tuple[Any, ...]]],
+                  sc: Callable[..., Callable[[], Scenario]]) -> dict[str, Callable[[], Any]]:
+    from ftfc_gym.envs.scenario_combinations import combination_scenarios
+
+    return combination_scenarios(faults, sc)
+
+
 def _graded_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
                       sc: Callable[..., Callable[[], Scenario]]
                       ) -> dict[str, Callable[[], Scenario]]:
@@ -649,6 +657,21 @@ def _graded_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
             "elevators stuck at 0 deg at t = 5 s, then simultaneous 10 deg/s roll-rate and "
             "5 deg/s pitch-rate doublets (0.3 s edges) at 12 s: travel and rate limits bind "
             "on every remaining surface", task="rate", condition="FC5", duration_s=25.0,
+            reference=aggressive_pq,
+            fault_fn=faults(*(("SurfaceStuck", (e, GRADED_ONSET_S, 0.0))
+                              for e in (ailerons[0], ailerons[3], *left_elevators)))),
+        "aggressive-pitch-elevators-stuck-fc6": sc(
+            "aggressive-pitch-elevators-stuck-fc6", "FC6 (20,000 ft, Mach 0.65, trim angle of "
+            "attack 2.5 deg), both left elevators stuck at 0 deg at t = 5 s, then the fast "
+            "5 deg/s pitch-rate doublet at 12 s: the binding constraints without the "
+            "stall-warning angle of attack that the doublet reaches at FC5", task="rate",
+            condition="FC6", duration_s=25.0, reference=aggressive_q,
+            fault_fn=faults(*(("SurfaceStuck", (e, GRADED_ONSET_S, 0.0))
+                              for e in left_elevators))),
+        "aggressive-roll-pitch-reduced-fc6": sc(
+            "aggressive-roll-pitch-reduced-fc6", "FC6, the outboard ailerons and the left "
+            "elevators stuck at 0 deg at t = 5 s, then the simultaneous fast roll-rate and "
+            "pitch-rate doublets at 12 s", task="rate", condition="FC6", duration_s=25.0,
             reference=aggressive_pq,
             fault_fn=faults(*(("SurfaceStuck", (e, GRADED_ONSET_S, 0.0))
                               for e in (ailerons[0], ailerons[3], *left_elevators)))),

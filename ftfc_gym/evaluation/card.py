@@ -33,7 +33,10 @@ __all__ = [
     "fdi_use",
     "load_results",
     "metric_stats",
+    "SeparationTargets",
+    "cell_differences",
     "separating_scenarios",
+    "separation_targets",
     "spread_table",
     "write_card",
 ]
@@ -237,6 +240,84 @@ def separating_scenarios(results: Sequence[Mapping[str, Any]], passes: str, fail
     return out
 
 
+#: Issue 12's targets: at least this many fixed scenarios in which the fault-tolerant
+#: controller passes and the classical baseline fails ...
+TARGET_SEPARATING = 6
+#: ... and at least this many in which the fault-tolerant controller fails.
+TARGET_FAULT_TOLERANT_FAILS = 1
+
+
+@dataclass(frozen=True)
+class SeparationTargets:
+    """How well a comparison separates a fault-tolerant controller from a classical baseline,
+    against issue 12's targets (computed from a compare run by :func:`separation_targets`).
+
+    Attributes:
+        fault_tolerant, baseline: the two policies.
+        separating: scenarios where ``fault_tolerant`` passes and ``baseline`` fails.
+        fault_tolerant_fails: scenarios where ``fault_tolerant`` fails.
+        target_separating, target_fails: the targets (:data:`TARGET_SEPARATING`,
+            :data:`TARGET_FAULT_TOLERANT_FAILS`).
+    """
+
+    fault_tolerant: str
+    baseline: str
+    separating: tuple[str, ...]
+    fault_tolerant_fails: tuple[str, ...]
+    target_separating: int = TARGET_SEPARATING
+    target_fails: int = TARGET_FAULT_TOLERANT_FAILS
+
+    @property
+    def met(self) -> bool:
+        """Both targets reached."""
+        return (len(self.separating) >= self.target_separating
+                and len(self.fault_tolerant_fails) >= self.target_fails)
+
+    def summary(self) -> str:
+        """One markdown line with both counts and their targets."""
+        verdict = "met" if self.met else "not met"
+        return (f"`{self.fault_tolerant}` passes and `{self.baseline}` fails on "
+                f"{len(self.separating)} scenario(s) (target >= {self.target_separating}); "
+                f"`{self.fault_tolerant}` fails on {len(self.fault_tolerant_fails)} (target >= "
+                f"{self.target_fails}): {verdict}.")
+
+
+def separation_targets(results: Sequence[Mapping[str, Any]], fault_tolerant: str = "ndi-mpc",
+                       baseline: str = "conventional", threshold: float = 0.5
+                       ) -> SeparationTargets:
+    """Count, from a compare run's results, the scenarios that separate ``fault_tolerant``
+    from ``baseline`` and those ``fault_tolerant`` fails (pass rate over seeds ``<=
+    threshold``); scenarios either policy did not fly are left out. Raises if a policy is
+    absent."""
+    scenarios, policies, cells = _matrix(results)
+    for p in (fault_tolerant, baseline):
+        if p not in policies:
+            raise ValueError(f"policy {p!r} is not in the results; policies there: "
+                             f"{policies}")
+    flown = [s for s in scenarios if (s, fault_tolerant) in cells and (s, baseline) in cells]
+    fails = tuple(s for s in flown if cells[(s, fault_tolerant)].pass_rate <= threshold)
+    return SeparationTargets(fault_tolerant, baseline,
+                             tuple(separating_scenarios(results, fault_tolerant, baseline,
+                                                        threshold)), fails)
+
+
+def cell_differences(results: Sequence[Mapping[str, Any]], a: str, b: str,
+                     metric: str = "nmae_mean") -> dict[str, tuple[float, float | None]]:
+    """Per scenario flown by both: (pass rate of ``a`` minus that of ``b``, mean ``metric`` of
+    ``a`` minus that of ``b``, ``None`` if either is missing), e.g. ``ndi-mpc`` against
+    ``ndi-pinv`` on the constraint-binding scenarios."""
+    scenarios, _, cells = _matrix(results)
+    out: dict[str, tuple[float, float | None]] = {}
+    for s in scenarios:
+        ca, cb = cells.get((s, a)), cells.get((s, b))
+        if ca is None or cb is None:
+            continue
+        ma, mb = ca.metrics[metric].mean, cb.metrics[metric].mean
+        out[s] = (ca.pass_rate - cb.pass_rate,
+                  None if ma is None or mb is None else ma - mb)
+    return out
+
+
 def card_markdown(results: Sequence[Mapping[str, Any]],
                   sees_fdi: Mapping[str, bool] | None = None, title: str = "Benchmark card",
                   image: str | None = None) -> str:
@@ -274,6 +355,9 @@ def card_markdown(results: Sequence[Mapping[str, Any]],
                 sep = separating_scenarios(results, a, b)
                 if sep:
                     lines.append(f"- `{a}` passes, `{b}` fails: {len(sep)} ({', '.join(sep)})")
+    if "ndi-mpc" in policies and "conventional" in policies:
+        lines += ["", "Against issue 12's targets: "
+                  + separation_targets(results).summary()]
     lines += ["", "## Per cell", "",
               "| scenario | policy | passes | nMAE (95 % CI of the mean) | recovery, s | "
               "failed criteria (episodes) |", "|---|---|---|---|---|---|"]
