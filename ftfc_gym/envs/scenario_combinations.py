@@ -23,31 +23,33 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from ftfc_gym.guidance import BodyRateReference, Constant, Doublet, Sum, joosten_2008_rate_reference
+from ftfc_gym.guidance import BodyRateReference, Constant, Doublet, joosten_2008_rate_reference
 
 _DEG = math.pi / 180.0
 
 COMBINATION_ONSET_S = 10.0
 """Fault onset of the combination scenarios, s (as the rest of the catalogue)."""
 
-ROLL_DOUBLET = Doublet(5.0 * _DEG, start_s=14.0, half_period_s=3.0, rise_s=0.5)
-"""The roll-rate doublet flown after the fault: 5 deg/s for 3 s each way from t = 14 s with
-0.5 s edges (project default: a bank change of 15 deg and back, about half of the 747's
-aileron-only roll rate at FC5 in this model, so a healthy aircraft flies it comfortably)."""
+ROLL_DOUBLET = Doublet(2.5 * _DEG, start_s=14.0, half_period_s=4.0, rise_s=1.0)
+"""The roll-rate doublet flown after the fault: the pitch-rate doublet of Joosten et al. (2008)
+(2.5 deg/s, 4 s each way, 1 s cosine edges) on the roll axis, from t = 14 s (project default).
+A faster 5 deg/s doublet with 0.5 s edges was tried first and rejected: the healthy aircraft
+(``nominal-roll``) could not follow it (hold-error ratio about 0.6 for both ``conventional``
+and ``ndi-mpc``: the ailerons' roll rate at FC5 saturates near 3 deg/s in this model)."""
+
+
+#: Flight conditions at which the single-rudder hard-over is flown besides FC5 (NASA CR-2144
+#: Table IX-3): low speed with flaps, sea level clean, higher Mach, high altitude.
+ENVELOPE_CONDITIONS = {"FC2": "power approach, flaps 20, sea level, Mach 0.25",
+                       "FC3": "clean, sea level, Mach 0.45",
+                       "FC6": "clean, 20,000 ft, Mach 0.65",
+                       "FC8": "clean, 40,000 ft, Mach 0.7"}
 
 
 def roll_after_fault() -> BodyRateReference:
     """The paper's pitch-rate doublet at 2 s and :data:`ROLL_DOUBLET` after the fault."""
     paper = joosten_2008_rate_reference()
     return BodyRateReference(p=ROLL_DOUBLET, q=paper.q, r=Constant(0.0))
-
-
-def pitch_and_roll_after_fault() -> BodyRateReference:
-    """The paper's pitch-rate doublet at 2 s and again at 14 s, with :data:`ROLL_DOUBLET`."""
-    d = joosten_2008_rate_reference().q
-    again = Doublet(d.amplitude, start_s=ROLL_DOUBLET.start_s, half_period_s=d.half_period_s,
-                    rise_s=d.rise_s)
-    return BodyRateReference(p=ROLL_DOUBLET, q=Sum((d, again)), r=Constant(0.0))
 
 
 def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
@@ -59,6 +61,11 @@ def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
                 "aileron_right_outboard")
     upper = ("rudder_upper",)
     return {
+        "nominal-roll": sc(
+            "nominal-roll", "FC5, no fault, the pitch-rate doublet at 2 s and the "
+            "2.5 deg/s roll-rate doublet at 14 s: the manoeuvre of the roll scenarios flown "
+            "healthy", task="rate", condition="FC5", duration_s=30.0,
+            reference=roll_after_fault()),
         "rudder-hardover-engine-out": sc(
             "rudder-hardover-engine-out", "FC5, the upper rudder hard over to +25 deg (nose "
             "left) and engine 1 (left outboard, also yawing left) failing at t = 10 s",
@@ -71,22 +78,39 @@ def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
             fault_fn=faults(("RudderHardover", (t0, -1, ("rudder_lower",))))),
         "rudder-hardover-roll": sc(
             "rudder-hardover-roll", "FC5, the upper rudder hard over to +25 deg at t = 10 s, "
-            "then a 5 deg/s roll-rate doublet at 14 s (a failure during a manoeuvre)",
+            "then the 2.5 deg/s roll-rate doublet at 14 s (a failure during a manoeuvre)",
             task="rate", condition="FC5", duration_s=30.0, reference=roll_after_fault(),
             fault_fn=faults(("RudderHardover", (t0, 1, upper)))),
         "aileron-loe-70-roll": sc(
             "aileron-loe-70-roll", "FC5, every aileron keeps 30 % of its effectiveness from "
-            "t = 10 s (Dally & van Kampen 2022), then a 5 deg/s roll-rate doublet and the "
-            "pitch-rate doublet at 14 s", task="rate", condition="FC5", duration_s=30.0,
-            reference=pitch_and_roll_after_fault(),
+            "t = 10 s (Dally & van Kampen 2022), then the 2.5 deg/s roll-rate doublet at "
+            "14 s", task="rate", condition="FC5", duration_s=30.0,
+            reference=roll_after_fault(),
             fault_fn=faults(*(("LossOfEffectiveness", (e, t0, 0.3)) for e in ailerons))),
         "aileron-hardover-hydraulic-loss": sc(
             "aileron-hardover-hydraulic-loss", "FC5, the left outboard aileron hard over to "
             "+15 deg and hydraulic systems 1 and 3 lost at t = 10 s (the left inboard aileron "
-            "sticks where it is), then a 5 deg/s roll-rate doublet at 14 s", task="rate",
+            "sticks where it is), then the 2.5 deg/s roll-rate doublet at 14 s", task="rate",
             condition="FC5", duration_s=30.0, reference=roll_after_fault(),
             fault_fn=faults(("SurfaceHardover", ("aileron_left_outboard", t0, 1)),
                             ("HydraulicLoss", ((1, 3), t0)))),
+        **{f"rudder-hardover-{fc.lower()}": sc(
+            f"rudder-hardover-{fc.lower()}", f"{fc} ({what}), the upper rudder hard over to "
+            "+25 deg at t = 10 s; the lower rudder still works (rudder-hardover across the "
+            "envelope)", task="rate", condition=fc, duration_s=30.0,
+            fault_fn=faults(("RudderHardover", (t0, 1, upper))))
+           for fc, what in ENVELOPE_CONDITIONS.items()},
+        "hydraulic-loss-fc6": sc(
+            "hydraulic-loss-fc6", "FC6 (20,000 ft, Mach 0.65, trim angle of attack 2.5 deg), "
+            "hydraulic systems 1 and 4 lost at t = 10 s: the elevators float and the "
+            "stabiliser (systems 2 and 3) is the only pitch effector left", task="rate",
+            condition="FC6", duration_s=30.0,
+            fault_fn=faults(("HydraulicLoss", ((1, 4), t0)))),
+        "rudders-jammed-engine-out": sc(
+            "rudders-jammed-engine-out", "FC5, both rudders jam at 0 deg and engine 1 (left "
+            "outboard) fails at t = 10 s: the asymmetric thrust must be held without a "
+            "rudder", task="rate", condition="FC5", duration_s=30.0,
+            fault_fn=faults(("RudderRunaway", (t0, 0.0)), ("EngineFailure", (1, t0)))),
         "rudders-runaway-5": sc(
             "rudders-runaway-5", "FC5, both rudders run away to +5 deg at t = 10 s (the "
             "lightest grade of the two-rudder runaway)", task="rate", condition="FC5",
@@ -95,4 +119,4 @@ def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
 
 
 __all__ = ["COMBINATION_ONSET_S", "ROLL_DOUBLET", "combination_scenarios",
-           "pitch_and_roll_after_fault", "roll_after_fault"]
+           "roll_after_fault"]
