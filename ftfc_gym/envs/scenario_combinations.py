@@ -87,6 +87,12 @@ def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
             "14 s", task="rate", condition="FC5", duration_s=30.0,
             reference=roll_after_fault(),
             fault_fn=faults(*(("LossOfEffectiveness", (e, t0, 0.3)) for e in ailerons))),
+        "aileron-loe-30-roll": sc(
+            "aileron-loe-30-roll", "FC5, every aileron keeps 70 % of its effectiveness from "
+            "t = 10 s, then the 2.5 deg/s roll-rate doublet at 14 s (the lighter grade of "
+            "aileron-loe-70-roll)", task="rate", condition="FC5", duration_s=30.0,
+            reference=roll_after_fault(),
+            fault_fn=faults(*(("LossOfEffectiveness", (e, t0, 0.7)) for e in ailerons))),
         "aileron-hardover-hydraulic-loss": sc(
             "aileron-hardover-hydraulic-loss", "FC5, the left outboard aileron hard over to "
             "+15 deg and hydraulic systems 1 and 3 lost at t = 10 s (the left inboard aileron "
