@@ -34,8 +34,8 @@ ROLL_DOUBLET = Doublet(2.5 * _DEG, start_s=14.0, half_period_s=4.0, rise_s=1.0)
 """The roll-rate doublet flown after the fault: the pitch-rate doublet of Joosten et al. (2008)
 (2.5 deg/s, 4 s each way, 1 s cosine edges) on the roll axis, from t = 14 s (project default).
 A faster 5 deg/s doublet with 0.5 s edges was tried first and rejected: the healthy aircraft
-(``nominal-roll``) could not follow it (hold-error ratio about 0.6 for both ``conventional``
-and ``ndi-mpc``: the ailerons' roll rate at FC5 saturates near 3 deg/s in this model)."""
+(``nominal-roll``) could not follow it (hold-error ratio 0.59 for ``conventional`` and 0.62
+for ``ndi-mpc``: the roll response lags the 0.5 s edges by more than a second)."""
 
 
 #: Flight conditions at which the single-rudder hard-over is flown besides FC5 (NASA CR-2144
