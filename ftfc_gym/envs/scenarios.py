@@ -561,8 +561,10 @@ def _uncertainty_catalogue() -> dict[str, Callable[[], Scenario | ScenarioDistri
 #: surfaces' travel bind).
 AGGRESSIVE_Q = Doublet(5.0 * _DEG, start_s=12.0, half_period_s=2.0, rise_s=0.3)
 #: The roll-rate doublet of the constraint-binding scenarios: 10 deg/s for 2 s each way from
-#: t = 12 s with 0.3 s edges (project default: about the 747's roll-rate capability with
-#: ailerons only at FC5 in this model, so the ailerons' travel binds).
+#: t = 12 s with 0.3 s edges (project default, meant as the 747's aileron-only roll-rate
+#: capability at FC5; measured later it is well beyond it: on a 5 deg/s doublet the healthy
+#: aircraft reached 3 deg/s (conventional) and 6 deg/s (ndi-mpc) within 2.5 s, see
+#: scenario_combinations.ROLL_DOUBLET. Kept: the scenarios using it are in shipped cards).
 AGGRESSIVE_P = Doublet(10.0 * _DEG, start_s=12.0, half_period_s=2.0, rise_s=0.3)
 GRADED_ONSET_S = 5.0
 """Fault onset of the constraint-binding scenarios, s (project default: the fault is in place,
