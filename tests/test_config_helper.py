@@ -62,6 +62,7 @@ EXAMPLES = {
     "InitialCondition": {"altitude_m": 3000.0, "heading_rad": 0.5, "airspeed_m_s": 130.0},
     "StepSequence": {"times_s": [1.0, 2.0], "values": [0.5, -0.5]},
     "FlightCondition": {"name": "x", "altitude_ft": 10000.0, "mach": 0.5},
+    "ScenarioDistribution": {"name": "x", "task": "rate", "conditions": ["FC5"]},
     "EvaluationJob": {"policy": "zero", "env_id": "ftfc_gym/B747-RateTracking-v0",
                       "env_kwargs": {"fdi": "none"}, "seed": 3},
 }

@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
+from ftfc_gym._config import FromDict, choice, strict_from_dict
 from ftfc_gym.aircraft.conditions import CONDITIONS, FlightCondition, get_condition
 from ftfc_gym.aircraft.geometry import FT
 from ftfc_gym.aircraft.uncertainty import resolve_uncertainty
-from ftfc_gym.envs._config import choice, from_dict
 from ftfc_gym.envs.disturbances import Disturbances, resolve_disturbances
 from ftfc_gym.envs.layout import TASKS
 from ftfc_gym.guidance import (
@@ -193,7 +193,7 @@ class Scenario:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
         """Build from a mapping (faults and reference as objects); unknown keys raise."""
-        return from_dict(cls, data)
+        return strict_from_dict(cls, data)
 
 
 def check_onsets(faults: Sequence[Any], duration_s: float) -> None:
@@ -254,7 +254,7 @@ def make_fault(kind: str, onset_s: float, severity: float, rng: np.random.Genera
 
 
 @dataclass(frozen=True)
-class ScenarioDistribution:
+class ScenarioDistribution(FromDict):
     """Randomised scenarios for training: every :meth:`sample` draws a flight condition, a
     fault kind, its severity and onset, and a random reference.
 
@@ -352,14 +352,6 @@ class ScenarioDistribution:
                 "aero_uncertainty": (None if self.aero_uncertainty is None
                                      else self.aero_uncertainty.to_dict())}
 
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> ScenarioDistribution:
-        """Build from a mapping; unknown keys raise naming the valid ones."""
-        d = dict(data)
-        for k in ("conditions", "fault_kinds", "turbulence", "onset_range_s", "severity_range"):
-            if k in d:
-                d[k] = tuple(d[k])
-        return from_dict(cls, d)
 
 
 # --------------------------------------------------------------------------------------------
