@@ -193,6 +193,32 @@ def test_job_validation_and_keys():
         run_jobs([a], workers=0)
 
 
+def test_compare_stores_trajectories_only_for_the_episodes_it_plots(tmp_path):
+    """Regression: every episode of a campaign stored its whole trajectory (about 8 MB of JSON
+    for a 2-minute episode), so a 5-episode campaign spent most of its time encoding and
+    compressing trajectories nobody reads; the plots show each cell's first episode only."""
+    from ftfc_gym.evaluation.compare import compare
+
+    compare(["zero"], ["nominal"], tmp_path / "a", episodes=2, workers=1, progress=False,
+            env_kwargs=SHORT)
+    stored = [json.loads(gzip.decompress(p.read_bytes()))
+              for p in sorted((tmp_path / "a" / "episodes").glob("*.json.gz"))]
+    kept = sorted(r["job"]["seed"] for r in stored if r["trajectory"] is not None)
+    assert len(stored) == 2 and kept == [0]
+    assert list((tmp_path / "a").glob("nominal_*.png")), "the cell's plots are still drawn"
+    compare(["zero"], ["nominal"], tmp_path / "b", episodes=2, workers=1, progress=False,
+            env_kwargs=SHORT, plots=False)
+    stored = [json.loads(gzip.decompress(p.read_bytes()))
+              for p in (tmp_path / "b" / "episodes").glob("*.json.gz")]
+    assert [r["trajectory"] for r in stored] == [None, None]
+    # a full-record job keeps its old key, so stored results keep their names
+    job = EvaluationJob("zero", RATE, "nominal")
+    assert "keep_trajectory" not in job.to_dict()
+    assert EvaluationJob("zero", RATE, "nominal", keep_trajectory=False).key() != job.key()
+    with pytest.raises(ValueError, match="keep_trajectory"):
+        EvaluationJob("zero", RATE, keep_trajectory="no")
+
+
 def test_policy_specs_parse():
     assert parse_policy_spec("sac:runs/a.zip").kind == "checkpoint"
     assert parse_policy_spec("PPO:runs/a.zip").algorithm == "ppo"

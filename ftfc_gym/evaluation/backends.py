@@ -59,7 +59,8 @@ def execute_payload(payload: dict[str, Any]) -> dict[str, Any]:
     from ftfc_gym.evaluation.records import EvaluationJob
 
     try:
-        record = fly_episode(EvaluationJob.from_dict(payload["job"]))
+        job = EvaluationJob.from_dict(payload["job"])
+        record = fly_episode(job, keep_trajectory=job.keep_trajectory)
         return {"ok": record.to_dict()}
     except Exception as exc:  # noqa: BLE001 - reported to the parent with its traceback
         return {"kind": "error", "error": f"{type(exc).__name__}: {exc}",

@@ -246,8 +246,10 @@ def _plots(scenario: str, by_policy: Mapping[str, Sequence[EpisodeRecord]], out:
            ) -> list[Path]:
     from ftfc_gym.assessment.plots import plot_all
 
-    runs = [(parse_policy_spec(p).label, recs[0].trajectory) for p, recs in by_policy.items()
-            if recs and recs[0].trajectory is not None]
+    firsts = {p: next((r for r in recs if r.trajectory is not None), None)
+              for p, recs in by_policy.items()}
+    runs = [(parse_policy_spec(p).label, r.trajectory) for p, r in firsts.items()
+            if r is not None]
     if not runs:
         return []
     first = next(iter(by_policy.values()))[0]
@@ -345,7 +347,9 @@ def compare(policies: Sequence[str], scenarios: str | Sequence[str], out_dir: st
         sc = _scenario(s)
         fdi = str(kw.get("fdi_mode") or sc.fdi_mode)
         # a trained agent flies only its own task and FDI regime (the layout it was built on)
-        jobs += [EvaluationJob(policy=p, env_id=eid, scenario=s, seed=seed + k, env_kwargs=kw)
+        # the plots show each cell's first episode: only that one keeps its trajectory
+        jobs += [EvaluationJob(policy=p, env_id=eid, scenario=s, seed=seed + k, env_kwargs=kw,
+                               keep_trajectory=plots and k == 0)
                  for p in pols if policy_flies(p, sc.task, fdi) for k in range(episodes)]
     # longest episodes first, so that parallel workers finish together (the records come
     # back in job order and are grouped by job below, so the order changes nothing else)

@@ -50,6 +50,10 @@ class EvaluationJob(FromDict):
         env_kwargs: extra keyword arguments of ``gym.make`` (JSON-serialisable), e.g.
             ``{"duration_s": 5.0}`` for a short episode.
         policy_config: configuration passed to the policy factory, or ``None``.
+        keep_trajectory: store the episode's trajectory with its record (about 8 MB of JSON
+            for a 2-minute episode at 50 Hz). ``compare`` keeps it only for the episodes it
+            plots; the metrics and the assessment are stored either way. Part of the job's
+            key only when false, so stored results of full records keep their names.
     """
 
     policy: str
@@ -58,6 +62,7 @@ class EvaluationJob(FromDict):
     seed: int = 0
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     policy_config: Mapping[str, Any] | None = None
+    keep_trajectory: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.policy, str) or not self.policy:
@@ -68,6 +73,9 @@ class EvaluationJob(FromDict):
                              f"{self.env_id!r}")
         if isinstance(self.seed, bool) or int(self.seed) != self.seed:
             raise ValueError(f"EvaluationJob.seed must be an integer, got {self.seed!r}")
+        if not isinstance(self.keep_trajectory, bool):
+            raise ValueError(f"EvaluationJob.keep_trajectory must be true or false, got "
+                             f"{self.keep_trajectory!r}")
         object.__setattr__(self, "seed", int(self.seed))
         # plain dicts (picklable, JSON-able); checked now rather than inside a worker
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
@@ -83,10 +91,13 @@ class EvaluationJob(FromDict):
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (keys as the attributes)."""
-        return {"policy": self.policy, "env_id": self.env_id, "scenario": self.scenario,
+        data = {"policy": self.policy, "env_id": self.env_id, "scenario": self.scenario,
                 "seed": self.seed, "env_kwargs": dict(self.env_kwargs),
                 "policy_config": None if self.policy_config is None else
                 dict(self.policy_config)}
+        if not self.keep_trajectory:
+            data["keep_trajectory"] = False
+        return data
 
     def key(self, version: str = "") -> str:
         """A stable hash of the job (and ``version``), the name of its result file."""

@@ -112,8 +112,9 @@ class EvaluationFailed(RuntimeError):
 
 def run_episode(job: EvaluationJob) -> EpisodeRecord:
     """Fly one job in this process: build env and policy, fly, assess (see
-    :func:`ftfc_gym.evaluation.episode.fly_episode`)."""
-    return fly_episode(job)
+    :func:`ftfc_gym.evaluation.episode.fly_episode`); the trajectory is kept if the job says
+    so."""
+    return fly_episode(job, keep_trajectory=job.keep_trajectory)
 
 
 def results_version() -> str:
