@@ -37,7 +37,8 @@ DEMO_POLICIES: tuple[str, ...] = ("ndi-mpc", "ndi-mpc-id", "ndi-pinv", "conventi
 
 #: The cases of the first comparison (catalogue names).
 DEMO_SCENARIOS: tuple[str, ...] = ("nominal", "stabiliser-runaway", "rudder-hardover",
-                                   "el-al-1862", "uncertain-aero", "nominal-attitude")
+                                   "aileron-loe-70-roll", "el-al-1862", "uncertain-aero",
+                                   "nominal-attitude")
 
 #: The cases of the comparison without the FDI report.
 DEMO_BLIND_SCENARIOS: tuple[str, ...] = ("stabiliser-runaway", "rudder-hardover",
