@@ -178,6 +178,20 @@ def test_training_resumes_from_its_checkpoint(tmp_path):
     assert (out / "checkpoint" / "replay_buffer.pkl").is_file()
 
 
+def test_a_run_checkpointed_before_a_new_transform_field_resumes(tmp_path):
+    """Regression: a checkpoint whose record predates a TransformConfig field (action_mixing,
+    action_expo, at their defaults) was refused as 'trained with other settings'."""
+    out = tmp_path / "run"
+    _train(out, algo="ppo", backend="sb3", steps=64)  # the PPO file keeps both defaults
+    state_file = out / "checkpoint" / "state.json"
+    state = json.loads(state_file.read_text())
+    for key in ("action_mixing", "action_expo"):
+        del state["record"]["settings"]["transform"][key]
+    state_file.write_text(json.dumps(state))
+    _train(out, algo="ppo", backend="sb3", steps=128)
+    assert json.loads((out / "train.json").read_text())["trained_timesteps"] == 128
+
+
 def test_a_run_resumes_from_another_checkout(tmp_path):
     """Regression: the hyperparameter file's location is not a setting (a run started in one
     checkout must resume in another)."""

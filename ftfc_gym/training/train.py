@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from ftfc_gym.controllers.rl_policy import ALGORITHMS, BACKENDS, MODEL_MEMBER, algorithm_class
-from ftfc_gym.envs.scaling import ObservationActionTransform
+from ftfc_gym.envs.scaling import ObservationActionTransform, TransformConfig
 from ftfc_gym.training.hyperparams import TrainingSettings, load_settings
 from ftfc_gym.training.provenance import jsonable, versions
 
@@ -126,6 +126,10 @@ def _config_key(record: Mapping[str, Any]) -> dict[str, Any]:
     out = {k: record.get(k) for k in keys}
     if isinstance(out["settings"], Mapping):
         out["settings"] = {k: v for k, v in out["settings"].items() if k != "source"}
+        transform = out["settings"].get("transform")
+        if isinstance(transform, Mapping):
+            # through the config, so a field added since (at its default) changes nothing
+            out["settings"]["transform"] = TransformConfig.from_dict(transform).to_dict()
     return out
 
 
