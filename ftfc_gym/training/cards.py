@@ -28,6 +28,7 @@ from ftfc_gym.controllers.agents import AGENTS, AGENTS_DIR
 from ftfc_gym.controllers.rl_policy import read_model_member
 from ftfc_gym.training.agents import recipe_command
 from ftfc_gym.training.provenance import jsonable
+from ftfc_gym.training.train import compact_model_zip
 
 __all__ = ["EVAL_ENV_KWARGS", "EVAL_SEEDS", "REFERENCE_SCENARIO", "evaluate_agent_table",
            "ship_agent"]
@@ -248,6 +249,7 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     folder = AGENTS_DIR / name
     folder.mkdir(exist_ok=True)
     shutil.copy(best, folder / "model.zip")
+    compact_model_zip(folder / "model.zip")  # a run folder's best.zip may predate compaction
     curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").exists() else []
     if curve:
         _plot_curve(curve, folder / "learning_curve.png",
