@@ -151,3 +151,37 @@ def test_weighted_min_norm_closed_form_matches_pinv():
     e = np.array([1.0, -0.5, 0.2])
     expected = np.linalg.pinv(gf) @ e
     assert np.allclose(_weighted_min_norm(gf, np.ones(5), e), expected, atol=1e-8)
+
+
+def test_redistribute_stops_after_the_error_left_is_out_of_reach(setup, monkeypatch):
+    """Regression (campaign time): with the free surfaces unable to produce part of the error,
+    the loop used to repeat full steps of zero until it had run ``m + 1`` rounds."""
+    import ftfc_gym.controllers.pseudo_inverse as pinv
+
+    limits, g = setup
+    lo, hi = limits.lower.copy(), limits.upper.copy()
+    lo[:9] = hi[:9] = 0.0  # only the rudders are free: the roll/pitch demand is out of reach
+    rounds = []
+    real = pinv._weighted_min_norm
+    monkeypatch.setattr(pinv, "_weighted_min_norm",
+                        lambda *a: rounds.append(1) or real(*a))
+    v = np.array([0.0, 0.1, -0.01])
+    u, attained = redistribute(g, v, lo, hi, np.ones(11), np.zeros(11))
+    assert not attained
+    assert len(rounds) == 2  # the full step and the one that mops up its rounding
+    # what more rounds would have reached: the same least-squares answer over the rudders
+    free = slice(9, 11)
+    best = np.linalg.lstsq(g[:, free], v, rcond=None)[0]
+    assert np.allclose(u[free], best, atol=1e-12)
+
+
+def test_effector_limits_with_rates_shares_the_rest_and_checks_the_rates():
+    lim = EffectorLimits.from_arrays([-0.2, -0.1], [0.2, 0.1], [1.0, 2.0])
+    fast = lim.with_rates([3.0, 4.0], [5.0, 6.0])
+    assert fast.rate_incr.tolist() == [3.0, 4.0] and fast.rate_decr.tolist() == [5.0, 6.0]
+    assert fast.lower is lim.lower and fast.available is lim.available
+    assert lim.rate_incr.tolist() == [1.0, 2.0]  # the original is untouched
+    for bad, match in (([0.0, 1.0], "positive"), ([1.0, np.nan], "finite"),
+                       ([np.inf, 1.0], "finite"), ([1.0, 1.0, 1.0], "shape")):
+        with pytest.raises(ValueError, match=match):
+            lim.with_rates(bad, [1.0, 1.0])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -449,3 +450,17 @@ def test_recovery_time_ignores_a_later_manoeuvre():
     assert recovery_time(t, flicker, 10.0, 0.1) == pytest.approx(3.0 + RECOVERY_HOLD_S / 2,
                                                                   abs=0.02)
     assert recovery_time(t, np.ones_like(t), 10.0, 0.1) is None
+
+
+def test_shipped_criteria_parsed_once_and_user_files_read_fresh(tmp_path):
+    """The shipped file is parsed once per process (campaign time); a user's file is read on
+    every call, so an edit between calls is seen."""
+    assert load_criteria() is load_criteria()
+    shipped = (Path(__file__).parents[1] / "ftfc_gym" / "assessment" / "data" / "criteria.yaml")
+    user = tmp_path / "mine.yaml"
+    user.write_text(shipped.read_text(encoding="utf-8"), encoding="utf-8")
+    first = load_criteria(user)
+    assert [c.name for c in first] == [c.name for c in load_criteria()]
+    user.write_text("criteria: [\n", encoding="utf-8")
+    with pytest.raises(CriteriaError, match="not valid YAML"):
+        load_criteria(user)

@@ -368,3 +368,17 @@ def test_episode_record_carries_the_task_and_limits_of_the_flight_condition(user
         assert crit["airspeed_min"]["limit"] == pytest.approx(
             DEFAULT_MIN_AIRSPEED_FACTOR * stall[sc], rel=1e-6)
         assert crit["alpha_max"]["limit"] == pytest.approx(alpha[sc], rel=1e-6)
+
+
+def test_software_provenance_is_a_fresh_dictionary_each_call():
+    """The facts are read once per process, but a caller may edit what it gets."""
+    import numpy as np
+
+    from ftfc_gym.evaluation.provenance import software_provenance
+
+    first = software_provenance()
+    first["libraries"]["numpy"] = "edited"
+    first["package"] = "edited"
+    again = software_provenance()
+    assert again["package"] == "ftfc-gym"
+    assert again["libraries"]["numpy"] == np.__version__

@@ -29,6 +29,7 @@ import math
 import operator
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from types import MappingProxyType
@@ -315,21 +316,33 @@ def _parse(document: Any, origin: str) -> tuple[Criterion, ...]:
 def load_criteria(path: str | Path | None = None) -> tuple[Criterion, ...]:
     """Load criteria from a YAML file, or the shipped ``data/criteria.yaml`` if ``path`` is None.
 
+    The shipped file is parsed once per process (every episode of a campaign is assessed
+    against it; the criteria are frozen, so sharing them is safe).
+
     Raises:
         CriteriaError: for an invalid file; the message names the file, the criterion and the
             valid keys, metrics, comparisons, task types or categories.
         FileNotFoundError: if ``path`` does not exist.
     """
     if path is None:
-        text = (resources.files("ftfc_gym.assessment") / "data" / "criteria.yaml").read_text(
-            encoding="utf-8")
-        origin = "ftfc_gym/assessment/data/criteria.yaml"
-    else:
-        p = Path(path)
-        text = p.read_text(encoding="utf-8")
-        origin = str(p)
+        return _shipped_criteria()
+    p = Path(path)
+    return _parse_text(p.read_text(encoding="utf-8"), str(p))
+
+
+@lru_cache(maxsize=1)
+def _shipped_criteria() -> tuple[Criterion, ...]:
+    text = (resources.files("ftfc_gym.assessment") / "data" / "criteria.yaml").read_text(
+        encoding="utf-8")
+    return _parse_text(text, "ftfc_gym/assessment/data/criteria.yaml")
+
+
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # LibYAML when PyYAML has it
+
+
+def _parse_text(text: str, origin: str) -> tuple[Criterion, ...]:
     try:
-        document = yaml.safe_load(text)
+        document = yaml.load(text, Loader=_YAML_LOADER)  # a safe loader
     except yaml.YAMLError as exc:
         raise CriteriaError(f"{origin}: not valid YAML: {exc}") from None
     return _parse(document, origin)

@@ -8,6 +8,7 @@ works. :meth:`EffectorLimits.from_effectors` builds them from rows shaped like
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -119,6 +120,26 @@ class EffectorLimits:
             [e.rate_incr for e in rows],
             [e.rate_decr for e in rows],
         )
+
+    def with_rates(self, rate_incr: Any, rate_decr: Any) -> EffectorLimits:
+        """A copy with other rate limits (rad/s, (m,) each, > 0); the rest is shared.
+
+        Only the new rates are checked, which makes this the cheap way to follow a scheduled
+        rate limit sample by sample (the stabiliser's, on calibrated airspeed)."""
+        incr = np.asarray(rate_incr, dtype=float).reshape(-1)
+        decr = np.asarray(rate_decr, dtype=float).reshape(-1)
+        m = self.lower.shape[0]
+        if not (incr.shape == decr.shape == (m,)
+                and all(0.0 < r < math.inf for r in incr.tolist() + decr.tolist())):  # NaN too
+            # the full constructor names what is wrong
+            return EffectorLimits(self.lower, self.upper, incr, decr, self.effectiveness,
+                                  self.available)
+        out = object.__new__(EffectorLimits)
+        for name, value in (("lower", self.lower), ("upper", self.upper), ("rate_incr", incr),
+                            ("rate_decr", decr), ("effectiveness", self.effectiveness),
+                            ("available", self.available)):
+            object.__setattr__(out, name, value)
+        return out
 
     def with_fdi(
         self,

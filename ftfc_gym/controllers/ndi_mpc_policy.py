@@ -411,9 +411,12 @@ class ModelContext:
         self._fixed_weight = weight_lb
         self.weight_lb: float = weight_lb if weight_lb is not None else 0.0
         self._nominal: dict[float, FdiReport] = {}
-        self._limits_key: tuple[int, float] | None = None
+        self._limits_report: FdiReport | None = None  # the report and the stabiliser rate
+        self._limits_rate: float | None = None  # (rad/s) the cached limits were built for
         self._limits: EffectorLimits | None = None
         self.healthy_limits = EffectorLimits.from_effectors(plumbing.controlled_effectors)
+        self._table_incr = self.healthy_limits.rate_incr  # the table's rate limits, rad/s
+        self._table_decr = self.healthy_limits.rate_decr
 
     def start_episode(self, m: Measured) -> None:
         """Re-read the trim positions and (unless fixed) the gross weight: the reported mass
@@ -447,19 +450,23 @@ class ModelContext:
         limits from the table (the stabiliser's scheduled on calibrated airspeed ``vcas``, m/s).
         The effectiveness is 1: the onboard model already applies the reported one."""
         stab_rate = stabiliser_rate_limit(vcas / KT)
-        key = (id(report), round(stab_rate, 7))
-        if key != self._limits_key or self._limits is None:
+        rate_key = round(stab_rate, 7)
+        same_report = self._limits is not None and report is self._limits_report
+        if same_report and rate_key == self._limits_rate:
+            return self._limits
+        incr, decr = self._table_incr.copy(), self._table_decr.copy()
+        for k in self._stab:
+            incr[k] = decr[k] = stab_rate
+        if same_report and self._limits is not None:
+            # only the scheduled stabiliser rate moved
+            self._limits = self._limits.with_rates(incr, decr)
+        else:
             sel = self._sel
-            effs = self.plumbing.controlled_effectors
-            incr = np.array([e.rate_incr for e in effs])
-            decr = np.array([e.rate_decr for e in effs])
-            for k in self._stab:
-                incr[k] = decr[k] = stab_rate
             lower = report.lower[sel].copy()
             upper = np.maximum(report.upper[sel], lower)
             self._limits = EffectorLimits(lower, upper, incr, decr, np.ones(sel.size),
                                           report.available[sel])
-            self._limits_key = key
+        self._limits_report, self._limits_rate = report, rate_key
         return self._limits
 
     def rate_model(self, m: Measured, report: FdiReport) -> FrozenRateModel:

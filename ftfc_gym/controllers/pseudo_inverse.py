@@ -67,12 +67,13 @@ def redistribute(
         ``(u, attained)``: ``u`` inside the box (a new array); ``attained`` is True when the
         largest moment error left is at most ``tol`` rad/s².
     """
-    u = np.clip(u_start, lower, upper)
+    u = np.minimum(np.maximum(u_start, lower), upper)
     e = v - g @ u
     if _max_abs(e) <= tol:
         return u, True
     free = upper > lower
     winv_all = 1.0 / weights
+    full_step_taken = False
     for _ in range(u.size + 1):
         if _max_abs(e) <= tol:
             return u, True
@@ -81,14 +82,21 @@ def redistribute(
         idx = np.flatnonzero(free)
         du = _weighted_min_norm(g[:, idx], winv_all[idx], e)
         ui, lo, hi = u[idx], lower[idx], upper[idx]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            room = np.where(du > 0.0, (hi - ui) / du, np.where(du < 0.0, (lo - ui) / du, np.inf))
-        alpha = min(1.0, float(np.min(room))) if room.size else 1.0
+        # the step to each surface's bound along du (inf where du is 0), without a division
+        # by zero and without an errstate context, which costs more than the division here
+        room = np.divide(np.where(du > 0.0, hi - ui, lo - ui), du, out=np.full(du.shape, np.inf),
+                         where=du != 0.0)
+        alpha = min(1.0, float(room.min())) if room.size else 1.0
         alpha = max(alpha, 0.0)
-        trial = np.clip(ui + alpha * du, lo, hi)
-        u[idx] = trial
+        u[idx] = np.minimum(np.maximum(ui + alpha * du, lo), hi)
         e = v - g @ u
         if alpha >= 1.0:
+            # A full step leaves the part of the error outside what the free surfaces can
+            # produce, so a second round over the same surfaces only mops up rounding and a
+            # third would find nothing: stop after the second (docs/benchmarks.md).
+            if full_step_taken:
+                break
+            full_step_taken = True
             continue
         blocked = room <= alpha * (1.0 + 1e-12) + 1e-15
         if not blocked.any():

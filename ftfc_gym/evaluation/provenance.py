@@ -108,7 +108,16 @@ def policy_fingerprint(spec: str) -> str:
 
 
 def software_provenance() -> dict[str, Any]:
-    """Package version, git revision and the versions of Python and the key libraries."""
+    """Package version, git revision and the versions of Python and the key libraries.
+
+    A fresh dictionary each call; the facts are read once per process (they cannot change under
+    a running evaluation, and reading package metadata costs milliseconds per episode)."""
+    facts = _software_facts()
+    return {**facts, "libraries": dict(facts["libraries"])}
+
+
+@lru_cache(maxsize=1)
+def _software_facts() -> dict[str, Any]:
     git = git_revision()
     return {
         "package": "ftfc-gym",
