@@ -134,16 +134,8 @@ def test_rates_and_axes() -> None:
 
 
 def _held(plant: Plant, positions: np.ndarray) -> None:
-    fdm = plant.fdm
     plant.set_commands(positions)
-    fdm.set_trim_status(True)
-    fdm.suspend_integration()
-    try:
-        fdm.run()
-        fdm.run()
-    finally:
-        fdm.resume_integration()
-        fdm.set_trim_status(False)
+    plant.evaluate_in_place(2)
 
 
 @pytest.mark.parametrize("name", ("FC2", "FC7", "FC10"))

@@ -56,6 +56,22 @@ def test_state_is_si_and_named():
         _ = s.pitch
 
 
+
+def test_evaluate_in_place_keeps_time_and_state_and_checks_runs():
+    plant = Plant()
+    plant.trim("FC7")
+    before = plant.state()
+    t0 = plant.fdm["simulation/sim-time-sec"]
+    plant.evaluate_in_place(3)
+    after = plant.state()
+    assert plant.fdm["simulation/sim-time-sec"] == t0
+    assert after.altitude == before.altitude and after.vtas == before.vtas
+    plant.step(2)  # integration resumed: time advances again
+    assert plant.fdm["simulation/sim-time-sec"] > t0
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match=r"runs=.* must be an integer >= 1"):
+            plant.evaluate_in_place(bad)
+
 def _moment_increments(plant, trim, e, delta):
     pos = trim.positions.copy()
     base = plant.accelerations_at(pos)[3:]

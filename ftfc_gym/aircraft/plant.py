@@ -399,16 +399,9 @@ class Plant:
         fdm = self._fdm
         if positions is not None:
             self.set_commands(positions)
-        fdm.set_trim_status(True)
-        try:
-            fdm.suspend_integration()
-            # JSBSim computes alpha-dot from the previous evaluation's accelerations; repeat
-            # until it is consistent with this state (a fixed point, converges in a few runs).
-            for _ in range(4):
-                fdm.run()
-            fdm.resume_integration()
-        finally:
-            fdm.set_trim_status(False)
+        # JSBSim computes alpha-dot from the previous evaluation's accelerations; repeat until
+        # it is consistent with this state (a fixed point, converges in a few runs).
+        self.evaluate_in_place(4)
         acc = np.array([fdm[k] for k in _ACCELERATIONS])
         acc[:3] *= FT
         return acc
@@ -465,11 +458,20 @@ class Plant:
             fdm[prop] = w
         # recompute the derived values (airspeed, alpha and their rates) in the wind without
         # integrating; twice, so the accelerations are those of the windy state
+        self.evaluate_in_place(2)
+
+    def evaluate_in_place(self, runs: int) -> None:
+        """Evaluate JSBSim's models ``runs`` times (>= 1) at the current state without
+        advancing time: integration suspended and JSBSim's trim status set (actuators take
+        their commands at once), both restored afterwards even if a run raises."""
+        if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+            raise ValueError(f"runs={runs!r} must be an integer >= 1")
+        fdm = self._fdm
         fdm.set_trim_status(True)
         fdm.suspend_integration()
         try:
-            fdm.run()
-            fdm.run()
+            for _ in range(runs):
+                fdm.run()
         finally:
             fdm.resume_integration()
             fdm.set_trim_status(False)
