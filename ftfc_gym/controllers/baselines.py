@@ -54,8 +54,7 @@ from .rate_reference import (
     ATTITUDE_LOOP,
     INTEGRAL_GAIN,
     INTEGRAL_LIMIT_DEG_S,
-    CommandFilter,
-    RateIntegral,
+    NdiRateCommand,
     RateReferenceSource,
     first_order_horizon,
 )
@@ -156,7 +155,6 @@ class _NdiPinvController:
         self.reader = reader
         self.plumbing = EffectorPlumbing(reader.action_effectors)
         self.ctx = ModelContext(reader, self.plumbing, config.use_fdi, config.weight_lb)
-        self.refs = RateReferenceSource(reader, config.attitude)
         m = len(self.ctx.names)
         w = np.atleast_1d(np.asarray(config.weights, dtype=float))
         self._w = np.full(m, float(w[0])) if w.size == 1 else w
@@ -164,32 +162,27 @@ class _NdiPinvController:
             raise ValueError(f"weights has {w.size} values but {m} surfaces are controlled")
         self.dt = reader.dt
         self._alpha = self.dt / np.asarray(config.reference_time_constants)
-        self._cmd_filter = CommandFilter(np.asarray(config.accel_limit), self.dt)
+        self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
+                                       config.integral_gain, config.integral_limit_deg_s, self.dt)
         self._x1 = np.zeros((1, 3))
-        self._integral = RateIntegral(config.integral_gain,
-                                      math.radians(config.integral_limit_deg_s), self.dt)
-        self._attained = True
 
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray:
         m = self.reader.read(obs)
         ctx = self.ctx
         if episode_start:
             ctx.start_episode(m)
-            self.refs.reset()
-            self._integral.reset()
-            self._cmd_filter.reset()
-            self._attained = True
+            self._command.reset()
         report = ctx.report(m)
         limits = ctx.limits(report, m.vcas)
         f, g = ctx.rate_model(m, report).evaluate(m.pqr)
         u_prev = ctx.u_measured(m)
-        ref = self._integral(self.refs(obs, m), m.pqr, frozen=not self._attained)
-        x1 = first_order_horizon(m.pqr, self._cmd_filter(ref), self._alpha, self._x1)[0]
+        _, filtered = self._command(obs, m)
+        x1 = first_order_horizon(m.pqr, filtered, self._alpha, self._x1)[0]
         v = (x1 - m.pqr) / self.dt - f
         lo, hi = travel_box(limits, u_prev, self.config.use_fdi)
         box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, self.dt)
         u = pseudo_inverse_allocate(g, v, box.lower, box.upper, self._w, u_prev)
-        self._attained = bool(np.max(np.abs(g @ u - v)) < 1e-6)
+        self._command.attained = bool(np.max(np.abs(g @ u - v)) < 1e-6)
         return self.plumbing.action(u, self.reader.throttle_command(obs))
 
 

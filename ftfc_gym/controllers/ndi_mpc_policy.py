@@ -58,9 +58,7 @@ from .rate_reference import (
     ATTITUDE_LOOP,
     INTEGRAL_GAIN,
     INTEGRAL_LIMIT_DEG_S,
-    CommandFilter,
-    RateIntegral,
-    RateReferenceSource,
+    NdiRateCommand,
     first_order_horizon,
 )
 
@@ -488,29 +486,28 @@ class _NdiMpcController:
         self.reader = reader
         self.plumbing = EffectorPlumbing(reader.action_effectors)
         self.ctx = ModelContext(reader, self.plumbing, config.mpc.use_fdi, config.weight_lb)
-        self.refs = RateReferenceSource(reader, config.attitude)
         mpc = config.mpc
         self._alpha = mpc.sample_time / np.asarray(mpc.reference_time_constants, dtype=float)
         self._horizon = np.zeros((mpc.horizon, 3))
-        self._cmd_filter = CommandFilter(np.asarray(config.accel_limit), mpc.sample_time)
+        self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
+                                       config.integral_gain, config.integral_limit_deg_s,
+                                       mpc.sample_time)
         self._ref_rows = np.zeros((mpc.horizon, 3))
         self._log = log
         self._on_diag = on_diag
         self._core: NdiMpcCore | None = None
-        self._integral = RateIntegral(config.integral_gain,
-                                      math.radians(config.integral_limit_deg_s), mpc.sample_time)
-        self._attained = True
-        self.last_rate_reference = np.zeros(3)
+
+    @property
+    def last_rate_reference(self) -> np.ndarray:
+        """The rate reference of the last sample before the integral correction, rad/s."""
+        return self._command.last_reference
 
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray:
         m = self.reader.read(obs)
         ctx = self.ctx
         if episode_start:
             ctx.start_episode(m)
-            self.refs.reset()
-            self._integral.reset()
-            self._cmd_filter.reset()
-            self._attained = True
+            self._command.reset()
             if self._core is not None:
                 self._core.reset()
         report = ctx.report(m)
@@ -521,17 +518,14 @@ class _NdiMpcController:
             g_setup = np.where(np.abs(g0) > 0.0, g0, 1e-3)  # keep the full sparsity pattern
             self._core = NdiMpcCore(self.config.mpc, len(ctx.names), g_setup,
                                     ctx.healthy_limits)
-        ref = self.refs(obs, m)
-        self.last_rate_reference[:] = ref
-        ref = self._integral(ref, m.pqr, frozen=not self._attained)
-        self._cmd_filter(ref)
-        rows = self._cmd_filter.preview(ref, self._ref_rows)
+        ref, _ = self._command(obs, m)
+        rows = self._command.filter.preview(ref, self._ref_rows)
         if self.config.reference_shaping == "first_order":
             horizon = first_order_horizon(m.pqr, rows, self._alpha, self._horizon)
         else:
             horizon = rows
         u_cmd, diag = self._core.step(rate_model, m.pqr, horizon, ctx.u_measured(m), limits)
-        self._attained = diag.moment_attained
+        self._command.attained = diag.moment_attained
         self._log.record(diag)
         self._on_diag(diag)
         return self.plumbing.action(u_cmd, self.reader.throttle_command(obs))
@@ -557,6 +551,19 @@ class DelegatingPolicy:
     def controllers(self) -> list[Any]:
         """Per-sub-environment controllers created so far."""
         return self._predictor.controllers
+
+    @property
+    def sanitised(self) -> dict[str, int]:
+        """Observation values the controllers' readers replaced since this policy was built
+        (non-finite or implausible reads, see :attr:`.observation.ObservationReader.sanitised`):
+        channel name -> number of reads, summed over sub-environments."""
+        total: dict[str, int] = {}
+        readers = {id(r): r for c in self.controllers
+                   if (r := getattr(c, "reader", None)) is not None}
+        for reader in readers.values():
+            for name, n in reader.sanitised.items():
+                total[name] = total.get(name, 0) + n
+        return dict(sorted(total.items()))
 
 
 class NdiMpcPolicy(DelegatingPolicy):

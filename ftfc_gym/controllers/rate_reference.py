@@ -29,7 +29,8 @@ from .observation import Measured, ObservationReader
 
 __all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
            "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel",
-           "CommandFilter", "RateIntegral", "RateReferenceSource", "attitude_loop_config",
+           "CommandFilter", "NdiRateCommand", "RateIntegral", "RateReferenceSource",
+           "attitude_loop_config",
            "first_order_horizon"]
 
 ATTITUDE_LOOP = AttitudeToRatesConfig(k_theta=2.0, k_beta=2.0, p_max=math.radians(15.0),
@@ -346,3 +347,51 @@ class RateIntegral:
             np.clip(self._integ, -bound, bound, out=self._integ)
         np.add(ref, self.gain * self._integ, out=self._out)
         return self._out
+
+
+class NdiRateCommand:
+    """The rate command both NDI loops (``ndi-pinv``, ``ndi-mpc``) track, and its episode state.
+
+    The reference of :class:`RateReferenceSource`, plus :class:`RateIntegral`'s correction
+    (frozen while the last allocation fell short of the commanded moment: :attr:`attained`),
+    through the acceleration-limited :class:`CommandFilter`. One object, so both loops start an
+    episode the same way (:meth:`reset`).
+
+    Args:
+        reader: the observation reader of the environment.
+        attitude: gains of the attitude -> rate inversion (attitude task); ``None``:
+            :data:`ATTITUDE_LOOP`.
+        accel_limit: (3,) the filter's limit on the command's rate of change, rad/s².
+        integral_gain: ``k_i``, 1/s.
+        integral_limit_deg_s: bound of the integral correction per axis, deg/s.
+        dt: control step, s.
+    """
+
+    def __init__(self, reader: ObservationReader, attitude: AttitudeToRatesConfig | None,
+                 accel_limit: np.ndarray, integral_gain: float, integral_limit_deg_s: float,
+                 dt: float) -> None:
+        self.source = RateReferenceSource(reader, attitude)
+        self.filter = CommandFilter(np.asarray(accel_limit, dtype=float), dt)
+        self.integral = RateIntegral(integral_gain, math.radians(integral_limit_deg_s), dt)
+        self.attained = True
+        self.last_reference = np.zeros(3)
+        """The reference of the last sample before the integral correction, rad/s."""
+
+    def reset(self) -> None:
+        """Start an episode: outer loops, integrators and filter forgotten."""
+        self.source.reset()
+        self.integral.reset()
+        self.filter.reset()
+        self.attained = True
+
+    def __call__(self, obs: Mapping[str, np.ndarray],
+                 measured: Measured) -> tuple[np.ndarray, np.ndarray]:
+        """Advance one sample: ``(corrected, filtered)``, each (3,) rad/s (reused buffers).
+
+        ``corrected`` is the reference with the integral correction (what
+        :meth:`CommandFilter.preview` extends over a horizon), ``filtered`` the filter's output
+        for this sample."""
+        ref = self.source(obs, measured)
+        self.last_reference[:] = ref
+        corrected = self.integral(ref, measured.pqr, frozen=not self.attained)
+        return corrected, self.filter(corrected)
