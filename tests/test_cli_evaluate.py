@@ -24,7 +24,7 @@ class HoldTrim:
 '''
 
 EPISODE_KEYS = {"seed", "terminated", "truncated", "length_s", "metrics", "criteria", "passed",
-                "controller"}
+                "controller", "observation_sanitised"}
 CRITERION_KEYS = {"name", "value", "limit", "passed", "source"}
 
 

@@ -382,3 +382,44 @@ def test_software_provenance_is_a_fresh_dictionary_each_call():
     again = software_provenance()
     assert again["package"] == "ftfc-gym"
     assert again["libraries"]["numpy"] == np.__version__
+
+
+def test_records_count_the_observation_values_a_controller_replaced():
+    """Built-in controllers count the reads they had to sanitise; the record carries them
+    (an empty mapping on a clean flight, ``None`` for a policy that does not count)."""
+    import gymnasium as gym
+    import numpy as np
+
+    from ftfc_gym.controllers.registry import make_policy
+    from ftfc_gym.evaluation.episode import fly_episode
+
+    rec = fly_episode(EvaluationJob("zero", RATE, "nominal", seed=0, env_kwargs=SHORT),
+                      keep_trajectory=False)
+    assert rec.episode["observation_sanitised"] == {}
+    env = gym.make(RATE, scenario="nominal", duration_s=2.0)
+    obs, _ = env.reset(seed=0)
+    policy = make_policy("ndi-pinv", env)
+    policy.predict(obs, deterministic=True)
+    bad = {k: v.copy() for k, v in obs.items()}
+    key, i = env.unwrapped.layout.locate("vtas")
+    bad[key][i] = np.nan
+    policy.predict(bad, deterministic=True)
+    assert policy.sanitised == {"vtas": 1}
+    env.close()
+
+
+def test_records_stored_before_the_sanitised_counts_still_make_an_evaluate_json():
+    """Regression: a results folder from before ``observation_sanitised`` existed is reused
+    by a rerun; its episodes get ``None`` there instead of a KeyError."""
+    import dataclasses
+
+    from ftfc_gym.evaluation.compare import evaluate_record
+    from ftfc_gym.evaluation.episode import fly_episode
+
+    rec = fly_episode(EvaluationJob("zero", RATE, "nominal", seed=0, env_kwargs=SHORT),
+                      keep_trajectory=False)
+    old_episode = {k: v for k, v in rec.episode.items() if k != "observation_sanitised"}
+    old = dataclasses.replace(rec, episode=old_episode)
+    out = evaluate_record([old])
+    assert tuple(out["episodes"][0]) == EPISODE_KEYS
+    assert out["episodes"][0]["observation_sanitised"] is None

@@ -88,7 +88,9 @@ class Observer:
         below, above = self._below, self._above
         np.less(th, self._lo_head, out=below)
         np.greater(th, self._hi_head, out=above)
-        if _count_nonzero(self._outside):  # rare: only a departed aircraft gets there
+        # outside the bounds: a departed aircraft, or sensor noise on a channel at its limit
+        # (the flaps' mean position at 0 rad reads below 0 on about half the samples)
+        if _count_nonzero(self._outside):
             np.copyto(th, self._lo_head, where=below)
             np.copyto(th, self._hi_head, where=above)
         if fdi_report is not None:

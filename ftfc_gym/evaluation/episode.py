@@ -117,11 +117,15 @@ class ControllerTally:
 
 
 def _episode_entry(job: EvaluationJob, report: Report, traj: Trajectory, terminated: bool,
-                   truncated: bool, controller: dict[str, Any] | None) -> dict[str, Any]:
+                   truncated: bool, controller: dict[str, Any] | None,
+                   sanitised: dict[str, int] | None) -> dict[str, Any]:
+    """The episode's summary; ``observation_sanitised`` is the built-in controllers' count of
+    observation values they replaced (channel -> reads), ``None`` for other policies."""
     d = report.to_dict()
     return {"seed": job.seed, "terminated": bool(terminated), "truncated": bool(truncated),
             "length_s": traj.duration, "metrics": d["metrics"], "criteria": d["criteria"],
-            "passed": d["passed"], "controller": controller}
+            "passed": d["passed"], "controller": controller,
+            "observation_sanitised": sanitised}
 
 
 def fly_episode(job: EvaluationJob, keep_trajectory: bool = True) -> EpisodeRecord:
@@ -154,6 +158,8 @@ def fly_episode(job: EvaluationJob, keep_trajectory: bool = True) -> EpisodeReco
             obs, _, terminated, truncated, _ = env.step(action)
             steps += 1
         wall = time.perf_counter() - wall0
+        sanitised = getattr(policy, "sanitised", None)
+        sanitised = dict(sanitised) if isinstance(sanitised, Mapping) else None
         traj = env.unwrapped.trajectory()
         task = assessment_task(env)
         limits = assessment_limits(env)
@@ -174,6 +180,6 @@ def fly_episode(job: EvaluationJob, keep_trajectory: bool = True) -> EpisodeReco
     finally:
         env.close()
     return EpisodeRecord(job=job, episode=_episode_entry(job, report, traj, terminated,
-                                                         truncated, tally.summary()),
+                                                         truncated, tally.summary(), sanitised),
                          report=report, task=task,
                          trajectory=traj if keep_trajectory else None, provenance=provenance)

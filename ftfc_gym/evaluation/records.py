@@ -23,9 +23,12 @@ __all__ = ["EPISODE_KEYS", "FAILURE_KINDS", "EpisodeRecord", "EvaluationJob", "F
 
 #: Keys of one episode entry of the evaluate JSON, in order. ``controller`` holds the
 #: controller's fallback counts per kind and its moment shortfall (``None`` for a policy that
-#: reports no diagnostics; see :func:`ftfc_gym.evaluation.episode.controller_summary`).
+#: reports no diagnostics; see :class:`ftfc_gym.evaluation.episode.ControllerTally`);
+#: ``observation_sanitised`` the built-in controllers' count of observation values they
+#: replaced, channel -> reads (``None`` for other policies, and in records stored before it
+#: existed).
 EPISODE_KEYS: tuple[str, ...] = ("seed", "terminated", "truncated", "length_s", "metrics",
-                                 "criteria", "passed", "controller")
+                                 "criteria", "passed", "controller", "observation_sanitised")
 
 #: How an episode can fail: ``error`` (an exception in the env, the policy or the
 #: assessment), ``crashed`` (the worker process died: ``os._exit``, a segfault, the OOM
