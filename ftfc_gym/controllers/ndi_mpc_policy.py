@@ -413,8 +413,6 @@ class ModelContext:
         self._limits_rate: float | None = None  # (rad/s) the cached limits were built for
         self._limits: EffectorLimits | None = None
         self.healthy_limits = EffectorLimits.from_effectors(plumbing.controlled_effectors)
-        self._table_incr = self.healthy_limits.rate_incr  # the table's rate limits, rad/s
-        self._table_decr = self.healthy_limits.rate_decr
 
     def start_episode(self, m: Measured) -> None:
         """Re-read the trim positions and (unless fixed) the gross weight: the reported mass
@@ -449,15 +447,15 @@ class ModelContext:
         The effectiveness is 1: the onboard model already applies the reported one."""
         stab_rate = stabiliser_rate_limit(vcas / KT)
         rate_key = round(stab_rate, 7)
-        same_report = self._limits is not None and report is self._limits_report
-        if same_report and rate_key == self._limits_rate:
-            return self._limits
-        incr, decr = self._table_incr.copy(), self._table_decr.copy()
+        cached = self._limits if report is self._limits_report else None
+        if cached is not None and rate_key == self._limits_rate:
+            return cached
+        incr = self.healthy_limits.rate_incr.copy()  # the table's rate limits, rad/s
+        decr = self.healthy_limits.rate_decr.copy()
         for k in self._stab:
             incr[k] = decr[k] = stab_rate
-        if same_report and self._limits is not None:
-            # only the scheduled stabiliser rate moved
-            self._limits = self._limits.with_rates(incr, decr)
+        if cached is not None:  # the same report: only the scheduled stabiliser rate moved
+            self._limits = cached.with_rates(incr, decr)
         else:
             sel = self._sel
             lower = report.lower[sel].copy()
