@@ -198,3 +198,14 @@ def test_engine_failure_shows_in_the_observed_thrust():
     assert after[0] < 0.2 * before[0]                   # engine 1 spooled down
     np.testing.assert_allclose(after[1:], before[1:], rtol=0.1)  # the others still run
     assert env.observation_space.contains(obs)
+
+
+def test_training_rudder_hardover_is_one_panel():
+    # regression: random-faults drew both rudders at full travel, which no policy can hold on
+    # the rate task (rudder-hardover-both), and never the benchmark's one-panel case
+    panels = set()
+    for seed in range(20):
+        (fault,) = make_fault("rudder_hardover", 5.0, 0.5, np.random.default_rng(seed))
+        assert len(fault.rudders) == 1
+        panels.add(fault.rudders[0])
+    assert panels == {"rudder_upper", "rudder_lower"}

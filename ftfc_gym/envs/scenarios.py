@@ -217,8 +217,8 @@ _ELEVATOR_PAIRS = (("elevator_left_outboard", "elevator_left_inboard"),
                    ("elevator_right_inboard", "elevator_right_outboard"))
 _AILERONS = ("aileron_left_outboard", "aileron_left_inboard", "aileron_right_inboard",
              "aileron_right_outboard")
-_LOE_SURFACES = (*_AILERONS, *_ELEVATOR_PAIRS[0], *_ELEVATOR_PAIRS[1], "rudder_upper",
-                 "rudder_lower")
+_RUDDERS = ("rudder_upper", "rudder_lower")
+_LOE_SURFACES = (*_AILERONS, *_ELEVATOR_PAIRS[0], *_ELEVATOR_PAIRS[1], *_RUDDERS)
 
 
 def make_fault(kind: str, onset_s: float, severity: float, rng: np.random.Generator
@@ -226,7 +226,8 @@ def make_fault(kind: str, onset_s: float, severity: float, rng: np.random.Genera
     """Faults of one ``kind`` at ``onset_s`` with ``severity`` in [0, 1] (signs, surfaces and
     engines drawn with ``rng``). Severity scales: a stuck elevator pair at up to 10 deg, a
     stuck aileron at up to 15 deg, a stabiliser runaway to up to its travel limit, loss of
-    effectiveness of up to 100 % (project defaults)."""
+    effectiveness of up to 100 % (project defaults). A rudder hard-over is one panel (upper
+    or lower, drawn) at its full travel, whatever the severity."""
     choice("fault kind", kind, FAULT_KINDS)
     if kind == "none":
         return ()
@@ -243,7 +244,10 @@ def make_fault(kind: str, onset_s: float, severity: float, rng: np.random.Genera
         e = _AILERONS[int(rng.integers(4))]
         return (F.SurfaceStuck(e, onset_s, sign * s * 15 * _DEG),)
     if kind == "rudder_hardover":
-        return (F.RudderHardover(onset_s, int(sign)),)
+        # one panel, as the fixed FC5 case: both panels at full travel cannot be held on the
+        # rate task (scenario rudder-hardover-both), so training on it taught nothing
+        panel = _RUDDERS[int(rng.integers(len(_RUDDERS)))]
+        return (F.RudderHardover(onset_s, int(sign), (panel,)),)
     if kind == "hydraulic_loss":
         systems = tuple(sorted(rng.choice(4, size=2, replace=False) + 1))
         return (F.HydraulicLoss(tuple(int(x) for x in systems), onset_s),)

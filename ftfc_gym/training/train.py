@@ -42,6 +42,7 @@ import numpy as np
 
 from ftfc_gym.controllers.rl_policy import ALGORITHMS, BACKENDS, MODEL_MEMBER, algorithm_class
 from ftfc_gym.envs.scaling import ObservationActionTransform, TransformConfig
+from ftfc_gym.evaluation.provenance import git_revision
 from ftfc_gym.training.hyperparams import TrainingSettings, load_settings
 from ftfc_gym.training.provenance import jsonable, versions
 
@@ -304,8 +305,11 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
     best = min((c["nmae_mean"] for c in curve if c.get("nmae_mean") is not None),
                default=math.inf)
     t_start = time.perf_counter()
+    # the code of each segment: a run resumed across commits (e.g. a corrected training
+    # distribution) says which steps came from which code
     seg = {"segment": segment, "start_step": done_steps, "seed": seg_seed,
-           "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+           "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+           "code": git_revision()}
     wall_before = sum(float(s.get("wall_s", 0.0)) for s in record["segments"])
 
     def save_checkpoint(steps: int) -> None:
