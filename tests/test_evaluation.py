@@ -22,6 +22,7 @@ from ftfc_gym.evaluation import (
     run_jobs,
 )
 from ftfc_gym.evaluation.progress import ProgressBar
+from ftfc_gym.evaluation.records import EpisodeRecord
 from ftfc_gym.evaluation.runner import results_version
 from ftfc_gym.evaluation.store import ResultStore
 
@@ -411,15 +412,15 @@ def test_records_count_the_observation_values_a_controller_replaced():
 def test_records_stored_before_the_sanitised_counts_still_make_an_evaluate_json():
     """Regression: a results folder from before ``observation_sanitised`` existed is reused
     by a rerun; its episodes get ``None`` there instead of a KeyError."""
-    import dataclasses
-
     from ftfc_gym.evaluation.compare import evaluate_record
     from ftfc_gym.evaluation.episode import fly_episode
 
     rec = fly_episode(EvaluationJob("zero", RATE, "nominal", seed=0, env_kwargs=SHORT),
                       keep_trajectory=False)
-    old_episode = {k: v for k, v in rec.episode.items() if k != "observation_sanitised"}
-    old = dataclasses.replace(rec, episode=old_episode)
+    stored = rec.to_dict(include_trajectory=False)
+    del stored["episode"]["observation_sanitised"]
+    old = EpisodeRecord.from_dict(stored)  # how the store reads a record back
+    assert old.episode["observation_sanitised"] is None
     out = evaluate_record([old])
     assert tuple(out["episodes"][0]) == EPISODE_KEYS
     assert out["episodes"][0]["observation_sanitised"] is None

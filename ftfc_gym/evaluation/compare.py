@@ -143,7 +143,7 @@ def evaluate_record(records: Sequence[EpisodeRecord]) -> dict[str, Any]:
     scen = records[0].provenance.get("scenario")
     name = job.scenario or (scen.get("name") if isinstance(scen, Mapping) else None)
     return {"policy": job.policy, "env_id": job.env_id, "scenario": name,
-            "episodes": [{k: r.episode.get(k) for k in EPISODE_KEYS} for r in records],
+            "episodes": [{k: r.episode[k] for k in EPISODE_KEYS} for r in records],
             "provenance": _shared_provenance(records)}
 
 

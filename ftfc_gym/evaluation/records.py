@@ -199,11 +199,14 @@ class EpisodeRecord:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> EpisodeRecord:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`; episode keys of :data:`EPISODE_KEYS` missing from an
+        older record are ``None``."""
         if not isinstance(data, Mapping):
             raise TypeError(f"an episode record is a mapping, got {type(data).__name__}")
         traj = data.get("trajectory")
-        return cls(job=EvaluationJob.from_dict(data["job"]), episode=dict(data["episode"]),
+        # a record stored before a key of EPISODE_KEYS existed reads it as None (no count)
+        episode = {k: None for k in EPISODE_KEYS} | dict(data["episode"])
+        return cls(job=EvaluationJob.from_dict(data["job"]), episode=episode,
                    report=report_from_dict(data["report"]), task=str(data["task"]),
                    trajectory=None if traj is None else Trajectory.from_dict(traj),
                    provenance=dict(data["provenance"]))
