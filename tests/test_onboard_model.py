@@ -49,17 +49,9 @@ def plant() -> Plant:
 
 def held(plant: Plant, positions: np.ndarray | None = None, runs: int = 2) -> np.ndarray:
     """JSBSim's pdot, qdot, rdot at the current state, effectors moved to ``positions``."""
-    fdm = plant.fdm
     if positions is not None:
         plant.set_commands(positions)
-    fdm.set_trim_status(True)
-    fdm.suspend_integration()
-    try:
-        for _ in range(runs):
-            fdm.run()
-    finally:
-        fdm.resume_integration()
-        fdm.set_trim_status(False)
+    plant.evaluate_in_place(runs)
     return np.array([plant[a] for a in ACC])
 
 
