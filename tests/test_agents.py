@@ -123,3 +123,19 @@ def test_a_cards_command_pins_the_settings_the_agent_was_trained_with():
         got = load_settings(AGENTS[name].algorithm, AGENTS[name].env_id, AGENTS[name].backend,
                             parse_assignments(pins, "hyperparam"))
         assert got.transform == TransformConfig.from_dict(trained["transform"]), name
+
+
+def test_card_lists_segments_and_says_when_they_ran_different_code():
+    from ftfc_gym.training.cards import _segments_markdown
+
+    old = {"segment": 0, "start_step": 0, "end_step": 100, "wall_s": 120.0}
+    a = {"segment": 1, "start_step": 100, "end_step": 200, "wall_s": 60.0,
+         "code": {"revision": "a" * 40, "dirty": False}}
+    b = {**a, "segment": 2, "start_step": 200, "end_step": 300,
+         "code": {"revision": "b" * 40, "dirty": True}}
+    one = "\n".join(_segments_markdown([a]))
+    assert "`aaaaaaaaaa`" in one and "different code" not in one
+    mixed = "\n".join(_segments_markdown([old, a, b]))
+    assert "| 0 | 0-100 | 2 min | not recorded |" in mixed
+    assert "`bbbbbbbbbb` (uncommitted changes)" in mixed
+    assert "different code" in mixed

@@ -139,6 +139,28 @@ def _plot_curve(curve: Sequence[Mapping[str, Any]], path: Path, title: str) -> N
     plt.close(fig)
 
 
+def _segments_markdown(segments: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The run's segments with the code each ran (a run resumed across commits is not what
+    one fresh run of the command gives: the card says so)."""
+    lines = ["Training segments:", "", "| segment | steps | wall time | code |",
+             "|---|---|---|---|"]
+    codes = set()
+    for seg in segments:
+        code = seg.get("code") or {}
+        rev = code.get("revision")
+        codes.add(rev)
+        shown = ("not recorded" if rev is None else
+                 f"`{rev[:10]}`{' (uncommitted changes)' if code.get('dirty') else ''}")
+        lines.append(f"| {seg['segment']} | {int(seg['start_step']):,}-"
+                     f"{int(seg.get('end_step', seg['start_step'])):,} | "
+                     f"{float(seg.get('wall_s', 0.0)) / 60:.0f} min | {shown} |")
+    if len(codes) > 1:
+        lines += ["", "The segments ran different code (revisions not recorded before the "
+                  "segments recorded them), so one fresh run of the command above is not "
+                  "the same training; see `docs/rl-baselines.md`."]
+    return [*lines, ""]
+
+
 def _markdown(card: Mapping[str, Any]) -> str:
     t = card["training"]
     lines = [f"# {card['name']}", "", card["description"], "",
@@ -154,6 +176,7 @@ def _markdown(card: Mapping[str, Any]) -> str:
              f"| seed | {t['seed']} |", "",
              "Reproduce (a fresh run from this command; resumable):", "",
              f"```\n{card['command']}\n```", "",
+             *_segments_markdown(t["segments"]),
              "![learning curve](learning_curve.png)", "",
              f"## Evaluation (runner and criteria of `ftfc-gym compare`, seeds "
              f"{', '.join(str(s) for s in card['evaluation_seeds'])} (the reference scenario "
