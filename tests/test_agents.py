@@ -139,3 +139,13 @@ def test_card_lists_segments_and_says_when_they_ran_different_code():
     assert "| 0 | 0-100 | 2 min | not recorded |" in mixed
     assert "`bbbbbbbbbb` (uncommitted changes)" in mixed
     assert "different code" in mixed
+
+
+def test_card_table_is_the_same_with_two_workers():
+    from ftfc_gym.training.cards import evaluate_agent_table
+
+    args = ("zero", "ftfc_gym/B747-RateTracking-v0", "rate", None, (0, 1), ["aileron-stuck"])
+    one = evaluate_agent_table(*args, workers=1)
+    two = evaluate_agent_table(*args, workers=2)
+    assert one == two
+    assert one[0]["episodes"] == 2 and one[0]["nmae_mean"] > 0.0

@@ -98,6 +98,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     sh = sub.add_parser("ship", help="copy a run's best model into the package with its card")
     sh.add_argument("name")
     sh.add_argument("--run", required=True)
+    sh.add_argument("--workers", type=int, default=1,
+                    help="episodes of the card's evaluation flown at once (default 1)")
     args = p.parse_args(argv)
     if args.command == "table":
         print(agents_table(), end="")
@@ -105,7 +107,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "ship":
         from ftfc_gym.training.cards import ship_agent
 
-        print(ship_agent(args.name, args.run))
+        if args.workers < 1:
+            p.error(f"--workers must be >= 1, got {args.workers}")
+        print(ship_agent(args.name, args.run, workers=args.workers))
         return 0
     return run_queue([n for n in args.agents.split(",") if n],
                      [int(s) for s in args.stages.split(",") if s], args.root,

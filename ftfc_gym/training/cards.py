@@ -70,24 +70,30 @@ def _fixed_scenarios(task: str, policy: str, fdi_mode: str | None) -> list[str]:
 
 
 def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | None,
-                         seeds: Sequence[int] = EVAL_SEEDS, scenarios: Sequence[str] | None = None
-                         ) -> list[dict[str, Any]]:
+                         seeds: Sequence[int] = EVAL_SEEDS, scenarios: Sequence[str] | None = None,
+                         workers: int = 1) -> list[dict[str, Any]]:
     """One row per fixed scenario of ``task``: ``policy`` flown with the runner, ``seeds``,
-    :data:`EVAL_ENV_KWARGS` (and ``fdi_mode``); mean and worst nMAE, pass and survival counts."""
+    :data:`EVAL_ENV_KWARGS` (and ``fdi_mode``); mean and worst nMAE, pass and survival counts.
+    ``workers`` episodes fly at once (:func:`~ftfc_gym.evaluation.runner.run_jobs`; the
+    records do not depend on it)."""
     from ftfc_gym.evaluation.records import EvaluationJob
-    from ftfc_gym.evaluation.runner import run_episode
+    from ftfc_gym.evaluation.runner import run_jobs
 
     kwargs = dict(EVAL_ENV_KWARGS)
     if fdi_mode is not None:
         kwargs["fdi_mode"] = fdi_mode
+    names = list(scenarios or _fixed_scenarios(task, policy, fdi_mode))
+    plan = [(sc, BAR_SEEDS if sc == REFERENCE_SCENARIO.get(task) else tuple(seeds))
+            for sc in names]
+    jobs = [EvaluationJob(policy=policy, env_id=env_id, scenario=sc, seed=int(seed),
+                          env_kwargs=kwargs)
+            for sc, run_seeds in plan for seed in run_seeds]
+    records = iter(run_jobs(jobs, workers=workers, progress=False))
     rows = []
-    for sc in scenarios or _fixed_scenarios(task, policy, fdi_mode):
+    for sc, run_seeds in plan:
         nmaes, passed, survived = [], 0, 0
-        run_seeds = BAR_SEEDS if sc == REFERENCE_SCENARIO.get(task) else seeds
-        for seed in run_seeds:
-            rec = run_episode(EvaluationJob(policy=policy, env_id=env_id, scenario=sc,
-                                            seed=int(seed), env_kwargs=kwargs))
-            ep = rec.episode
+        for _ in run_seeds:
+            ep = next(records).episode
             value = (ep.get("metrics") or {}).get("nmae_mean")
             if value is not None and math.isfinite(value):
                 nmaes.append(float(value))
@@ -246,8 +252,9 @@ def pinned_hyperparams(trained: Mapping[str, Any], recipe: Any) -> list[str]:
 
 
 def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS,
-               scenarios: Sequence[str] | None = None) -> Path:
-    """Copy the run's ``best.zip`` into the package as agent ``name`` and write its card.
+               scenarios: Sequence[str] | None = None, workers: int = 1) -> Path:
+    """Copy the run's ``best.zip`` into the package as agent ``name`` and write its card
+    (its evaluation flies ``workers`` episodes at once).
 
     Raises:
         ValueError: unknown agent name, or a run folder without ``best.zip`` and
@@ -278,7 +285,8 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         _plot_curve(curve, folder / "learning_curve.png",
                     f"{name}: held-out episodes of {recipe.scenario}")
     fdi = recipe.env_kwargs.get("fdi_mode")
-    table = evaluate_agent_table(name, recipe.env_id, recipe.task, fdi, seeds, scenarios)
+    table = evaluate_agent_table(name, recipe.env_id, recipe.task, fdi, seeds, scenarios,
+                                 workers)
     zero = None
     if recipe.task == "rate":
         zt = evaluate_agent_table("zero", recipe.env_id, "rate", fdi, BAR_SEEDS, ["nominal"])
