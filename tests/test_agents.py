@@ -149,3 +149,18 @@ def test_card_table_is_the_same_with_two_workers():
     two = evaluate_agent_table(*args, workers=2)
     assert one == two
     assert one[0]["episodes"] == 2 and one[0]["nmae_mean"] > 0.0
+
+
+@pytest.mark.parametrize("argv", [["ship", "nosuch", "--run", "x"],
+                                  ["ship", "ppo-rate", "--run", "/nonexistent"],
+                                  ["ship", "ppo-rate", "--run", "x", "--workers", "0"],
+                                  ["train", "--agents", "nosuch", "--stages", "100"],
+                                  ["train", "--agents", "ppo-rate", "--stages", "abc"],
+                                  ["train", "--agents", "ppo-rate", "--stages", ","]])
+def test_agents_cli_bad_input_is_one_line_and_status_2(argv, capsys):
+    # regression: these raised a traceback
+    from ftfc_gym.training.agents import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "error:" in err

@@ -101,19 +101,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     sh.add_argument("--workers", type=int, default=1,
                     help="episodes of the card's evaluation flown at once (default 1)")
     args = p.parse_args(argv)
-    if args.command == "table":
-        print(agents_table(), end="")
-        return 0
-    if args.command == "ship":
-        from ftfc_gym.training.cards import ship_agent
+    try:
+        if args.command == "table":
+            print(agents_table(), end="")
+            return 0
+        if args.command == "ship":
+            from ftfc_gym.training.cards import ship_agent
 
-        if args.workers < 1:
-            p.error(f"--workers must be >= 1, got {args.workers}")
-        print(ship_agent(args.name, args.run, workers=args.workers))
-        return 0
-    return run_queue([n for n in args.agents.split(",") if n],
-                     [int(s) for s in args.stages.split(",") if s], args.root,
-                     ["--checkpoint-every", str(args.checkpoint_every)])
+            if args.workers < 1:
+                raise ValueError(f"--workers must be >= 1, got {args.workers}")
+            print(ship_agent(args.name, args.run, workers=args.workers))
+            return 0
+        return run_queue([n for n in args.agents.split(",") if n],
+                         _stages(args.stages), args.root,
+                         ["--checkpoint-every", str(args.checkpoint_every)])
+    except ValueError as exc:  # bad input: one line naming it, no traceback
+        print(f"{p.prog}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _stages(text: str) -> list[int]:
+    """``"100000,300000"`` -> step counts (each a positive integer, else ``ValueError``)."""
+    out = []
+    for part in (s.strip() for s in text.split(",")):
+        if not part:
+            continue
+        if not part.isdigit() or int(part) < 1:
+            raise ValueError(f"--stages takes positive step counts separated by commas, got "
+                             f"{part!r} in {text!r}")
+        out.append(int(part))
+    if not out:
+        raise ValueError(f"--stages names no step count: {text!r}")
+    return out
 
 
 if __name__ == "__main__":  # pragma: no cover
