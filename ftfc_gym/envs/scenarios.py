@@ -217,8 +217,8 @@ _ELEVATOR_PAIRS = (("elevator_left_outboard", "elevator_left_inboard"),
                    ("elevator_right_inboard", "elevator_right_outboard"))
 _AILERONS = ("aileron_left_outboard", "aileron_left_inboard", "aileron_right_inboard",
              "aileron_right_outboard")
-_RUDDERS = ("rudder_upper", "rudder_lower")
-_LOE_SURFACES = (*_AILERONS, *_ELEVATOR_PAIRS[0], *_ELEVATOR_PAIRS[1], *_RUDDERS)
+_LOE_SURFACES = (*_AILERONS, *_ELEVATOR_PAIRS[0], *_ELEVATOR_PAIRS[1], "rudder_upper",
+                 "rudder_lower")
 
 
 def make_fault(kind: str, onset_s: float, severity: float, rng: np.random.Generator
@@ -246,7 +246,7 @@ def make_fault(kind: str, onset_s: float, severity: float, rng: np.random.Genera
     if kind == "rudder_hardover":
         # one panel, as the fixed FC5 case: both panels at full travel cannot be held on the
         # rate task (scenario rudder-hardover-both), so training on it taught nothing
-        panel = _RUDDERS[int(rng.integers(len(_RUDDERS)))]
+        panel = F.RUDDERS[int(rng.integers(len(F.RUDDERS)))]  # the effector table's rudders
         return (F.RudderHardover(onset_s, int(sign), (panel,)),)
     if kind == "hydraulic_loss":
         systems = tuple(sorted(rng.choice(4, size=2, replace=False) + 1))

@@ -108,8 +108,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "ship":
             from ftfc_gym.training.cards import ship_agent
 
-            if args.workers < 1:
-                raise ValueError(f"--workers must be >= 1, got {args.workers}")
             print(ship_agent(args.name, args.run, workers=args.workers))
             return 0
         return run_queue([n for n in args.agents.split(",") if n],

@@ -257,11 +257,15 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     (its evaluation flies ``workers`` episodes at once).
 
     Raises:
-        ValueError: unknown agent name, or a run folder without ``best.zip`` and
+        ValueError: unknown agent name, bad ``workers``, or a run folder without ``best.zip`` and
             ``train.json``, or one trained with another recipe than the agent's.
     """
     if name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; agents: {list(AGENTS)}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        # checked before anything is copied into the package (run_jobs would only say so
+        # after the model file had been replaced)
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     recipe = AGENTS[name]
     run = Path(run_dir)
     best, record_file = run / "best.zip", run / "train.json"
