@@ -233,6 +233,55 @@ def test_resuming_with_other_settings_is_refused(tmp_path):
     _train(out, steps=80, fresh=True)  # --fresh discards it
 
 
+@pytest.mark.parametrize("backend", ["sbx", "sb3"])
+def test_fine_tuning_starts_from_the_parent_with_its_new_learning_rate(tmp_path, backend):
+    parent, child = tmp_path / "parent", tmp_path / "child"
+    _train(parent, backend=backend, steps=120)
+    hp = {**TINY_OFF, "learning_rate": 1e-5}
+    train("sac", RATE, backend=backend, scenario="random-rate", env_kwargs=SHORT,
+          timesteps=200, seed=1, out_dir=child, hyperparams=hp, checkpoint_every=100,
+          eval_every=10_000, eval_episodes=0, init_from=parent, verbose=False)
+    record = json.loads((child / "train.json").read_text())
+    assert record["trained_timesteps"] == 200 and record["init_from"] == str(parent)
+    assert [s["start_step"] for s in record["segments"]] == [0, 120]
+    assert [s.get("run") for s in record["segments"]] == ["parent", None]
+    assert record["init_record"]["trained_timesteps"] == 120
+    assert "--init-from" in record["command"] and "learning_rate=1e-05" in record["command"]
+    from ftfc_gym.controllers.rl_policy import algorithm_class
+
+    model = algorithm_class("sac", backend).load(str(child / "checkpoint" / "model.zip"),
+                                                 device="cpu")
+    if backend == "sbx":
+        rates = [float(model.policy.actor_state.opt_state.hyperparams["learning_rate"]),
+                 float(model.policy.qf_state.opt_state.hyperparams["learning_rate"])]
+    else:
+        rates = [g["lr"] for o in (model.actor.optimizer, model.critic.optimizer)
+                 for g in o.param_groups]
+    assert rates and all(r == pytest.approx(1e-5) for r in rates)
+    # it resumes as itself (not from the parent again)
+    train("sac", RATE, backend=backend, scenario="random-rate", env_kwargs=SHORT,
+          timesteps=260, seed=1, out_dir=child, hyperparams=hp, checkpoint_every=100,
+          eval_every=10_000, eval_episodes=0, init_from=parent, verbose=False)
+    record = json.loads((child / "train.json").read_text())
+    assert [s["start_step"] for s in record["segments"]] == [0, 120, 200]
+
+
+def test_fine_tuning_refuses_other_settings_and_unfinished_parents(tmp_path):
+    parent = tmp_path / "parent"
+    _train(parent, steps=80)
+    kw = dict(scenario="random-rate", env_kwargs=SHORT, seed=1, eval_episodes=0,
+              verbose=False)
+    with pytest.raises(ValueError, match=r"other settings.*settings.*only \['learning_rate'\]"):
+        train("sac", RATE, timesteps=160, out_dir=tmp_path / "a", init_from=parent,
+              hyperparams={**TINY_OFF, "gamma": 0.9}, **kw)
+    with pytest.raises(ValueError, match="trained 80 steps already"):
+        train("sac", RATE, timesteps=80, out_dir=tmp_path / "b", init_from=parent,
+              hyperparams=TINY_OFF, **kw)
+    with pytest.raises(ValueError, match="no run folder with a checkpoint"):
+        train("sac", RATE, timesteps=160, out_dir=tmp_path / "c", init_from=tmp_path / "none",
+              hyperparams=TINY_OFF, **kw)
+
+
 def test_hyperparameter_files_are_rl_zoo3_entries_for_every_id():
     import yaml
 

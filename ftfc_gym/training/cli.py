@@ -27,6 +27,9 @@ def add_train_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="run folder (resumes from its checkpoint)")
     p.add_argument("--fresh", action="store_true", help="discard the folder's checkpoint")
+    p.add_argument("--init-from", default=None, metavar="RUN",
+                   help="fine-tune: start from this run folder's checkpoint (only "
+                        "learning_rate may differ from its settings)")
     p.add_argument("--checkpoint-every", type=int, default=50_000)
     p.add_argument("--eval-every", type=int, default=25_000)
     p.add_argument("--eval-episodes", type=int, default=5)
@@ -43,7 +46,8 @@ def train_command(args: argparse.Namespace) -> int:
         train(args.algo, args.env, backend=args.backend, scenario=args.scenario,
               env_kwargs=env_kwargs, timesteps=args.timesteps, seed=args.seed,
               out_dir=args.out, hyperparams=hyper, checkpoint_every=args.checkpoint_every,
-              eval_every=args.eval_every, eval_episodes=args.eval_episodes, fresh=args.fresh)
+              eval_every=args.eval_every, eval_episodes=args.eval_episodes, fresh=args.fresh,
+              init_from=args.init_from)
     except ImportError as exc:
         print(f"ftfc-gym train: error: {exc}", file=sys.stderr)
         return 2

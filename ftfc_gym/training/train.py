@@ -17,6 +17,12 @@ checkpoint's is refused with the differing keys, so two configurations never mix
 is not bit-identical to an uninterrupted one (the envs are re-seeded at each segment, with
 ``seed + 7919 * segment``); the record lists the segments.
 
+A *fine-tuning* run (``init_from``: another run folder) starts from that run's checkpoint
+(model, optimiser state and replay buffer, at its step count) instead of from scratch, with
+other values of :data:`FINETUNE_KEYS` (a lower learning rate, say); every other setting must
+be the parent's. Its record keeps the parent's segments (marked ``"run": "parent"``) and the
+parent's record under ``"init_record"``, so its wall time and history are the whole training's.
+
 The learning curve evaluates the deterministic policy on ``eval_episodes`` held-out episodes of
 the training scenario (seeds 1,000,000 + i, never used in training) and records their mean nMAE
 and survival rate against env steps.
@@ -46,7 +52,8 @@ from ftfc_gym.evaluation.provenance import git_revision
 from ftfc_gym.training.hyperparams import TrainingSettings, load_settings
 from ftfc_gym.training.provenance import jsonable, versions
 
-__all__ = ["EVAL_SEED_BASE", "EPISODE_INFO_KEYS", "compact_model_zip", "evaluate_model", "train"]
+__all__ = ["EVAL_SEED_BASE", "EPISODE_INFO_KEYS", "FINETUNE_KEYS", "compact_model_zip",
+           "evaluate_model", "train"]
 
 EVAL_SEED_BASE = 1_000_000
 """Held-out evaluation seeds are ``EVAL_SEED_BASE + i``; training seeds stay far below."""
@@ -55,6 +62,10 @@ EVAL_SEED_BASE = 1_000_000
 EPISODE_INFO_KEYS: tuple[str, ...] = ("nmae_mean", "survived", "duration_s")
 
 _SEGMENT_SEED_STRIDE = 7919
+
+FINETUNE_KEYS: tuple[str, ...] = ("learning_rate",)
+"""The algorithm keywords a fine-tuning run (``init_from``) may set differently from its
+parent; the loaded optimisers take the new value."""
 
 
 def _episode_metrics_wrapper() -> type:
@@ -123,7 +134,7 @@ def evaluate_model(model: Any, env_id: str, env_kwargs: Mapping[str, Any],
 
 def _config_key(record: Mapping[str, Any]) -> dict[str, Any]:
     """What must match for a run to resume: the settings, not where their file lies."""
-    keys = ("algorithm", "backend", "env_id", "env_kwargs", "seed", "settings")
+    keys = ("algorithm", "backend", "env_id", "env_kwargs", "seed", "settings", "init_from")
     out = {k: record.get(k) for k in keys}
     if isinstance(out["settings"], Mapping):
         out["settings"] = {k: v for k, v in out["settings"].items() if k != "source"}
@@ -178,7 +189,7 @@ def _machine() -> dict[str, Any]:
 
 def _command(algo: str, backend: str, env_id: str, scenario: str | None,
              env_kwargs: Mapping[str, Any], timesteps: int, seed: int, out: Path,
-             overrides: Mapping[str, Any]) -> str:
+             overrides: Mapping[str, Any], init_from: str | Path | None = None) -> str:
     parts = ["ftfc-gym", "train", "--algo", algo, "--backend", backend, "--env", env_id]
     if scenario is not None:
         parts += ["--scenario", scenario]
@@ -188,6 +199,8 @@ def _command(algo: str, backend: str, env_id: str, scenario: str | None,
     for k, v in overrides.items():
         parts += ["--hyperparam", f"{k}={json.dumps(jsonable(v))}"]
     parts += ["--timesteps", str(timesteps), "--seed", str(seed), "--out", str(out)]
+    if init_from is not None:
+        parts += ["--init-from", str(init_from)]
     return shlex.join(parts)
 
 
@@ -197,7 +210,7 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
           seed: int = 0, out_dir: str | Path = "results/train",
           hyperparams: Mapping[str, Any] | None = None, checkpoint_every: int = 50_000,
           eval_every: int = 25_000, eval_episodes: int = 5, fresh: bool = False,
-          verbose: bool = True) -> Path:
+          init_from: str | Path | None = None, verbose: bool = True) -> Path:
     """Train (or resume) ``algo`` on ``env_id`` and save the run folder (module docstring).
 
     Args:
@@ -216,6 +229,8 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
         checkpoint_every, eval_every: env steps between checkpoints and held-out evaluations.
         eval_episodes: held-out episodes per evaluation (0: no learning curve).
         fresh: discard an existing checkpoint instead of resuming from it.
+        init_from: a finished run folder to fine-tune from (module docstring); ``None``: from
+            scratch. Ignored when ``out_dir`` holds a checkpoint of this fine-tuning already.
         verbose: print progress.
 
     Returns:
@@ -223,7 +238,9 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
 
     Raises:
         ValueError: bad names or numbers (named, with the valid choices), or a checkpoint in
-            ``out_dir`` trained with other settings (unless ``fresh``).
+            ``out_dir`` trained with other settings (unless ``fresh``), or an ``init_from``
+            run that is no finished run, was trained with other settings than those outside
+            :data:`FINETUNE_KEYS`, or has already reached ``timesteps``.
     """
     from ftfc_gym.envs import ENV_IDS
     from ftfc_gym.envs.scenarios import SCENARIO_NAMES
@@ -254,13 +271,18 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
         raise ValueError(f"--out {str(out)!r} is a file; give a folder for the run")
     out.mkdir(parents=True, exist_ok=True)
     ck = out / "checkpoint"
-    command = _command(algo, backend, env_id, scenario, kwargs, total, seed, out, overrides)
+    command = _command(algo, backend, env_id, scenario, kwargs, total, seed, out, overrides,
+                       init_from)
     record: dict[str, Any] = {
         "algorithm": algo, "backend": backend, "env_id": env_id, "scenario": scenario,
         "env_kwargs": jsonable(kwargs), "seed": seed, "settings": settings.to_dict(),
         "timesteps": total, "command": command, "versions": versions(),
         "machine": _machine(), "segments": [],
     }
+    parent = None
+    if init_from is not None:
+        record["init_from"] = str(init_from)
+        parent = _parent_run(Path(init_from), record, total)
     if fresh and ck.exists():
         shutil.rmtree(ck)
     state_file = ck / "state.json"
@@ -273,6 +295,11 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
             raise ValueError(f"{out} holds a checkpoint trained with other settings (differing: "
                              f"{diff}); use another --out, or --fresh to discard it")
         record["segments"] = list(state["record"].get("segments", []))
+        if "init_record" in state["record"]:
+            record["init_record"] = state["record"]["init_record"]
+    elif parent is not None:
+        record["init_record"] = parent
+        record["segments"] = [{**s, "run": "parent"} for s in parent.get("segments", [])]
     curve: list[dict[str, Any]] = (json.loads((out / "curve.json").read_text())
                                    if resume and (out / "curve.json").exists() else [])
 
@@ -292,10 +319,16 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
     venv.seed(seg_seed)
     transform: ObservationActionTransform = venv.envs[0].get_wrapper_attr("transform")
     off_policy = "buffer_size" in settings.kwargs
-    if resume:
-        model = cls.load(str(ck / "model.zip"), env=venv, device="cpu")
-        if off_policy and (ck / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(str(ck / "replay_buffer.pkl"))
+    if resume or parent is not None:
+        src = ck if resume else Path(str(init_from)) / "checkpoint"
+        # the fine-tuning keys replace the saved ones (the optimisers are rebuilt with them)
+        custom = {k: copy.deepcopy(settings.kwargs[k]) for k in FINETUNE_KEYS
+                  if k in settings.kwargs}
+        model = cls.load(str(src / "model.zip"), env=venv, device="cpu",
+                         custom_objects=custom)
+        if off_policy and (src / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(str(src / "replay_buffer.pkl"))
+        _set_learning_rate(model)
         done_steps = int(model.num_timesteps)
     else:
         # a deep copy: the algorithms add keys to policy_kwargs, the record keeps the file's
@@ -386,6 +419,55 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
               f"segment(s); saved {out / 'model.zip'} and {out / 'best.zip'}; evaluate with "
               f"ftfc-gym evaluate --policy {algo}:{out / 'best.zip'}", flush=True)
     return out / "model.zip"
+
+
+def _parent_run(run: Path, record: Mapping[str, Any], total: int) -> dict[str, Any]:
+    """The record of the run a fine-tuning starts from, checked against ``record``."""
+    state_file = run / "checkpoint" / "state.json"
+    if not state_file.is_file() or not (run / "checkpoint" / "model.zip").is_file():
+        raise ValueError(f"--init-from {str(run)!r}: no run folder with a checkpoint "
+                         f"(needs checkpoint/model.zip and checkpoint/state.json)")
+    state = json.loads(state_file.read_text())
+    steps = int(state["num_timesteps"])
+    parent = {**state["record"], "trained_timesteps": steps}
+    finished = run / "train.json"
+    if finished.is_file():  # the complete record (speed, evaluations) when it is this state's
+        done = json.loads(finished.read_text())
+        if int(done.get("trained_timesteps", -1)) == steps:
+            parent = done
+    mine, theirs = _config_key(record), _config_key(parent)
+    mine.pop("init_from"), theirs.pop("init_from")
+    for s in (mine, theirs):
+        if isinstance(s.get("settings"), Mapping):
+            s["settings"] = {**s["settings"], "kwargs": {
+                k: v for k, v in dict(s["settings"].get("kwargs") or {}).items()
+                if k not in FINETUNE_KEYS}}
+            s["settings"].pop("n_timesteps", None)
+    diff = sorted(k for k in mine if jsonable(mine[k]) != jsonable(theirs.get(k)))
+    if diff:
+        raise ValueError(f"--init-from {str(run)!r} was trained with other settings (differing: "
+                         f"{diff}); a fine-tuning may change only {list(FINETUNE_KEYS)}")
+    if steps >= total:
+        raise ValueError(f"--init-from {str(run)!r} has trained {steps} steps already; "
+                         f"--timesteps ({total}) must be more")
+    return parent
+
+
+def _set_learning_rate(model: Any) -> None:
+    """Give a loaded model's actor and critic optimisers the learning rate of its schedule now.
+
+    SB3's ``load`` restores the optimiser states with the rate they were saved with; SB3 and
+    SBX set the schedule's rate again at every gradient step, and this makes it immediate."""
+    lr = float(model.lr_schedule(model._current_progress_remaining))
+    policy = getattr(model, "policy", None)
+    for name in ("actor_state", "qf_state", "vf_state"):  # SBX: optax inject_hyperparams
+        opt_state = getattr(getattr(policy, name, None), "opt_state", None)
+        hp = getattr(opt_state, "hyperparams", None)
+        if isinstance(hp, dict) and "learning_rate" in hp:
+            hp["learning_rate"] = lr
+    for owner in (getattr(policy, "actor", None), getattr(policy, "critic", None), policy):
+        for group in getattr(getattr(owner, "optimizer", None), "param_groups", ()):  # SB3
+            group["lr"] = lr
 
 
 def parse_assignments(items: Sequence[str] | None, what: str) -> dict[str, Any]:
