@@ -117,12 +117,48 @@ def test_a_cards_command_pins_the_settings_the_agent_was_trained_with():
     # every shipped card's command parses and names the settings its agent was trained with
     for name in shipped_agents():
         card = json.loads((AGENTS_DIR / name / "card.json").read_text())
-        args = shlex.split(card["command"])
+        args = shlex.split(card["command"].splitlines()[-1])  # the last: what made the model
         trained = card["training"]["settings"]
         pins = [args[i + 1] for i, a in enumerate(args) if a == "--hyperparam"]
         got = load_settings(AGENTS[name].algorithm, AGENTS[name].env_id, AGENTS[name].backend,
                             parse_assignments(pins, "hyperparam"))
         assert got.transform == TransformConfig.from_dict(trained["transform"]), name
+
+
+def test_a_fine_tuning_recipe_trains_in_two_runs_and_its_card_names_both():
+    import dataclasses
+    import shlex
+
+    from ftfc_gym.controllers.agents import FineTuning
+    from ftfc_gym.training.agents import recipe_commands
+    from ftfc_gym.training.cards import _card_command
+    from ftfc_gym.training.hyperparams import load_settings
+
+    recipe = dataclasses.replace(AGENTS["sac-rate-nominal"], timesteps=1000,
+                                 finetune=FineTuning(1500, {"learning_rate": 5e-5}))
+    assert recipe.total_timesteps == 1500
+    [first] = recipe_commands(recipe, "R", 800)
+    assert first[first.index("--timesteps") + 1] == "800"
+    assert first[first.index("--out") + 1] == "R/sac-rate-nominal"
+    first, second = recipe_commands(recipe, "R")
+    assert first[first.index("--timesteps") + 1] == "1000"
+    assert second[second.index("--timesteps") + 1] == "1500"
+    assert second[second.index("--out") + 1] == "R/sac-rate-nominal-finetune"
+    assert second[second.index("--init-from") + 1] == "R/sac-rate-nominal"
+    assert "learning_rate=5e-05" in second
+    assert len(recipe_commands(recipe, "R", 10**9)) == 2  # capped at the recipe's end
+    settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
+    tuned = json.loads(json.dumps(settings))
+    tuned["kwargs"]["learning_rate"] = 5e-5
+    record = {"trained_timesteps": 1500, "settings": tuned, "init_from": "x",
+              "init_record": {"trained_timesteps": 1000, "settings": settings}}
+    lines = _card_command(recipe, record).splitlines()
+    assert len(lines) == 2
+    one, two = (shlex.split(line) for line in lines)
+    assert one[one.index("--timesteps") + 1] == "1000" and "--init-from" not in one
+    assert two[two.index("--timesteps") + 1] == "1500"
+    assert two.count("learning_rate=5e-05") == 1  # the recipe's, not pinned a second time
+    assert two[-2:] == ["--init-from", "results/agents/sac-rate-nominal"]
 
 
 def test_card_lists_segments_and_says_when_they_ran_different_code():

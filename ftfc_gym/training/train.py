@@ -389,7 +389,9 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
             return True
 
     if verbose:
-        how = f"resuming at step {done_steps}" if resume else "from scratch"
+        how = (f"resuming at step {done_steps}" if resume else
+               f"fine-tuning {init_from} from its step {done_steps}" if parent is not None
+               else "from scratch")
         print(f"ftfc-gym train: {algo} ({backend}) on {env_id}, scenario "
               f"{scenario or 'default'}, {total} steps, seed {seed}, {settings.n_envs} env(s), "
               f"{how}; run folder {out}", flush=True)
