@@ -221,6 +221,12 @@ def test_cli_train_runs_resumes_and_writes_the_run_folder(tmp_path):
     assert record["trained_timesteps"] == 150 and len(record["segments"]) == 2
     assert json.loads((out / "curve.json").read_text())[0]["timesteps"] == 100
     assert (out / "best.zip").is_file()
+    # regression: best.zip's own record lacked the segment that wrote it
+    from ftfc_gym.controllers.rl_policy import read_model_member
+
+    inner = read_model_member(out / "best.zip")["training"]
+    assert inner["best_at_timesteps"] == 100
+    assert [(s["start_step"], s["end_step"]) for s in inner["segments"]] == [(0, 100)]
 
 
 def test_resuming_with_other_settings_is_refused(tmp_path):

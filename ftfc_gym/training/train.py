@@ -376,8 +376,11 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
                 if res["nmae_mean"] is not None and res["nmae_mean"] < best \
                         and res["survival_rate"] >= max(c["survival_rate"] for c in curve):
                     best = res["nmae_mean"]
+                    # the segments up to this model, the running one included
+                    seg_now = {**seg, "end_step": n, "wall_s": time.perf_counter() - t_start}
                     _write_model(self.model, out / "best.zip", transform,
-                                 {**record, "best_at_timesteps": n, "best_eval": res})
+                                 {**record, "segments": [*record["segments"], seg_now],
+                                  "best_at_timesteps": n, "best_eval": res})
                 if verbose:
                     rate = (n - self.s0) / max(time.perf_counter() - self.t0, 1e-9)
                     nm = "n/a" if res["nmae_mean"] is None else f"{100 * res['nmae_mean']:.2f} %"
