@@ -11,40 +11,101 @@ cheap refinement that restores the moment after a command is clipped into its bo
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 __all__ = ["pseudo_inverse_allocate", "redistribute"]
 
 _RANK_TOL = 1e-9
 
+try:  # LAPACK's symmetric eigensolver as np.linalg.eigh calls it, without the wrapper's checks
+    from numpy.linalg import _umath_linalg
 
-def _max_abs(e: np.ndarray) -> float:
+    _EIGH_LO: Any = _umath_linalg.eigh_lo
+except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
+    _EIGH_LO = None
+
+
+def _max_abs(e: Sequence[float] | np.ndarray) -> float:
     """``max |e|`` of a short vector, computed on Python floats (docs/benchmarks.md: why)."""
-    return max(abs(x) for x in e.tolist())
+    if isinstance(e, np.ndarray):
+        e = e.tolist()
+    return max(abs(x) for x in e)
 
 
-def _weighted_min_norm(gf: np.ndarray, winv: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Minimum weighted-norm ``du`` with ``gf du`` closest to ``e`` (rank-deficient safe)."""
-    gw = gf * winv[None, :]
-    mat = gw @ gf.T
-    if mat.shape == (3, 3):
-        # well-conditioned 3x3 (the usual case): closed-form inverse in Python floats, about a
-        # tenth of the cost of ``eigh`` for so small a matrix
-        (a, b, c), (_, d, f), (_, _, i) = mat.tolist()
-        c00, c01, c02 = d * i - f * f, c * f - b * i, b * f - c * d
-        det = a * c00 + b * c01 + c * c02
-        trace = a + d + i
-        if trace > 0.0 and det > _RANK_TOL * trace ** 3:
-            c11, c12, c22 = a * i - c * c, b * c - a * f, a * d - b * b
-            e0, e1, e2 = e.tolist()
-            lam = np.array([c00 * e0 + c01 * e1 + c02 * e2, c01 * e0 + c11 * e1 + c12 * e2,
-                            c02 * e0 + c12 * e1 + c22 * e2])
-            return gw.T @ (lam / det)
-    evals, evecs = np.linalg.eigh(mat)
-    cutoff = _RANK_TOL * max(float(evals[-1]), 1e-300)
-    inv = np.where(evals > cutoff, 1.0 / np.where(evals > cutoff, evals, 1.0), 0.0)
-    lam = evecs @ (inv * (evecs.T @ e))
-    return gw.T @ lam
+def _eigh(mat: np.ndarray, entries: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
+    """``np.linalg.eigh(mat)`` (lower triangle): the same LAPACK call and result. A finite
+    matrix goes straight to numpy's gufunc (the wrapper's checks cost more than the solve of a
+    3x3); anything else through ``np.linalg.eigh``, which raises on what it cannot solve."""
+    if _EIGH_LO is not None and all(math.isfinite(x) for row in entries for x in row):
+        return _EIGH_LO(mat, signature="d->dd")
+    return np.linalg.eigh(mat)
+
+
+class _MinNormFactor:
+    """The weighted minimum-norm map of one set of free surfaces, ``e -> W^-1 gfᵀ (gf W^-1
+    gfᵀ)^+ e``, from ``gw = gf W^-1``: the closed-form inverse of a well-conditioned 3x3
+    ``gw gfᵀ`` or its eigendecomposition (rank-deficient safe).
+
+    The products with ``gw`` and ``gf`` stay numpy's (BLAS), on arrays of the same memory
+    layout as the column selection ``g[:, idx]`` makes: BLAS's summation order depends on the
+    layout, and the same order keeps every bit of the results.
+    """
+
+    __slots__ = ("cofactors", "det", "evecs", "gw", "inv")
+
+    def __init__(self, gw: np.ndarray, gf: np.ndarray) -> None:
+        mat = gw.dot(gf.T)  # the same BLAS product as ``gw @ gf.T``, a cheaper call
+        entries = mat.tolist()
+        self.gw = gw
+        self.cofactors: tuple[float, ...] | None = None
+        if mat.shape == (3, 3):
+            # well-conditioned 3x3 (the usual case): closed-form inverse in Python floats, about
+            # a tenth of the cost of ``eigh`` for so small a matrix
+            (a, b, c), (_, d, f), (_, _, i) = entries
+            c00, c01, c02 = d * i - f * f, c * f - b * i, b * f - c * d
+            det = a * c00 + b * c01 + c * c02
+            trace = a + d + i
+            if trace > 0.0 and det > _RANK_TOL * trace ** 3:
+                self.cofactors = (c00, c01, c02, a * i - c * c, b * c - a * f, a * d - b * b)
+                self.det = det
+                return
+        evals, self.evecs = _eigh(mat, entries)
+        ev = evals.tolist()
+        cutoff = _RANK_TOL * max(ev[-1], 1e-300)
+        self.inv = [1.0 / x if x > cutoff else 0.0 for x in ev]
+
+    def __call__(self, e: list[float]) -> list[float]:
+        """``du`` (one value per free surface) for the moment error ``e`` (k,)."""
+        if self.cofactors is not None:
+            c00, c01, c02, c11, c12, c22 = self.cofactors
+            det = self.det
+            e0, e1, e2 = e
+            lam = ((c00 * e0 + c01 * e1 + c02 * e2) / det,
+                   (c01 * e0 + c11 * e1 + c12 * e2) / det,
+                   (c02 * e0 + c12 * e1 + c22 * e2) / det)
+        else:
+            evecs = self.evecs
+            t = evecs.T.dot(np.array(e)).tolist()
+            lam = tuple(evecs.dot(np.array([s * x for s, x in zip(self.inv, t, strict=True)]))
+                        .tolist())
+        return self.gw.T.dot(np.array(lam)).tolist()
+
+
+def _weighted_min_norm(gf: np.ndarray, winv: np.ndarray | None, e: Any,
+                       factor: _MinNormFactor | None = None) -> Any:
+    """Minimum weighted-norm ``du`` with ``gf du`` closest to ``e`` (rank-deficient safe).
+
+    With ``factor`` (the :class:`_MinNormFactor` of ``gf`` and ``winv``, built once per free
+    set; one round of :func:`redistribute`) ``e`` and ``du`` are lists of floats; without,
+    ``e`` and the returned ``du`` are arrays."""
+    if factor is not None:
+        return factor(e)
+    gf = np.asarray(gf, dtype=float)
+    return np.array(_MinNormFactor(gf * winv[None, :], gf)(np.asarray(e, dtype=float).tolist()))
 
 
 def redistribute(
@@ -68,28 +129,56 @@ def redistribute(
         largest moment error left is at most ``tol`` rad/s².
     """
     u = np.minimum(np.maximum(u_start, lower), upper)
-    e = v - g @ u
+    vl = v.tolist()
+    e = [a - b for a, b in zip(vl, g.dot(u).tolist(), strict=True)]
     if _max_abs(e) <= tol:
         return u, True
-    free = upper > lower
-    winv_all = 1.0 / weights
+    # The rounds run on Python floats (a numpy call on a dozen values costs more than the
+    # arithmetic); the products with g stay numpy's (BLAS), so each value is the one the array
+    # version of this loop computed (benchmarks/fingerprint_ctl.py).
+    lo_all, hi_all, ul = lower.tolist(), upper.tolist(), u.tolist()
+    m = len(ul)
+    free = [h > lo for lo, h in zip(lo_all, hi_all, strict=True)]
+    # transposed (m, k) views: a row selection of them, transposed back, has the layout of
+    # ``g[:, idx]`` (see _MinNormFactor)
+    g_t, gw_t = g.T, (g * (1.0 / weights)).T
     full_step_taken = False
-    for _ in range(u.size + 1):
+    factor_idx: list[int] | None = None
+    factor: _MinNormFactor | None = None
+    gf = g
+    inf = math.inf
+    for _ in range(m + 1):
         if _max_abs(e) <= tol:
             return u, True
-        if not free.any():
+        idx = [j for j in range(m) if free[j]]
+        if not idx:
             break
-        idx = np.flatnonzero(free)
-        du = _weighted_min_norm(g[:, idx], winv_all[idx], e)
-        ui, lo, hi = u[idx], lower[idx], upper[idx]
-        # the step to each surface's bound along du (inf where du is 0), without a division
-        # by zero and without an errstate context, which costs more than the division here
-        room = np.divide(np.where(du > 0.0, hi - ui, lo - ui), du, out=np.full(du.shape, np.inf),
-                         where=du != 0.0)
-        alpha = min(1.0, float(room.min())) if room.size else 1.0
-        alpha = max(alpha, 0.0)
-        u[idx] = np.minimum(np.maximum(ui + alpha * du, lo), hi)
-        e = v - g @ u
+        if idx != factor_idx:  # a new free set (the same one after a full step)
+            gf = g_t.take(idx, 0).T
+            factor, factor_idx = _MinNormFactor(gw_t.take(idx, 0).T, gf), idx
+        du = _weighted_min_norm(gf, None, e, factor)
+        # the step to each surface's bound along du (inf where du is 0)
+        room = [(hi_all[j] - ul[j]) / d if d > 0.0 else (lo_all[j] - ul[j]) / d if d != 0.0
+                else inf for j, d in zip(idx, du, strict=True)]
+        r_min = min(room)
+        if r_min == r_min:  # noqa: PLR0124 (NaN test: numpy's min propagates NaN, min() not)
+            alpha = 1.0 if r_min > 1.0 else r_min
+        else:
+            alpha = 1.0
+        if not alpha >= 0.0:  # noqa: SIM201 (max(alpha, 0.0): NaN stays NaN)
+            alpha = 0.0 if 0.0 > alpha else alpha
+        reach = alpha * (1.0 + 1e-12) + 1e-15
+        blocked = False
+        for j, d, r in zip(idx, du, room, strict=True):
+            x = ul[j] + alpha * d
+            lo, hi = lo_all[j], hi_all[j]
+            if lo > x:
+                x = lo
+            ul[j] = hi if hi < x else x
+            if r <= reach:
+                blocked = True
+        u = np.array(ul)
+        e = [a - b for a, b in zip(vl, g.dot(u).tolist(), strict=True)]
         if alpha >= 1.0:
             # A full step leaves the part of the error outside what the free surfaces can
             # produce, so a second round over the same surfaces only mops up rounding and a
@@ -98,10 +187,11 @@ def redistribute(
                 break
             full_step_taken = True
             continue
-        blocked = room <= alpha * (1.0 + 1e-12) + 1e-15
-        if not blocked.any():
+        if not blocked:
             break
-        free[idx[blocked]] = False
+        for j, r in zip(idx, room, strict=True):
+            if r <= reach:
+                free[j] = False
     return u, _max_abs(e) <= tol
 
 
