@@ -274,8 +274,8 @@ class _ConventionalController:
         self.dt = reader.dt
         self.kp = np.zeros(3)
         self.ki = np.zeros(3)
-        self._integ = np.zeros(3)
-        self._rate_filt = np.zeros(3)
+        self._integ = [0.0, 0.0, 0.0]  # rate-error integral per axis, rad
+        self._rate_filt = [0.0, 0.0, 0.0]  # low-passed measured rates, rad/s
         self._trim = np.zeros(m)
         self._stab_cmd = 0.0
         self._stab_ratio = 0.0
@@ -309,32 +309,68 @@ class _ConventionalController:
             self.refs.reset()
             self._trim[:] = self.ctx.u_measured(m)
             self._stab_cmd = float(self._trim[self._stab].sum()) if self._stab.any() else 0.0
-            self._integ[:] = 0.0
-            self._rate_filt[:] = m.pqr
+            self._integ = [0.0, 0.0, 0.0]
+            self._rate_filt = m.pqr.tolist()
             self._design(m)
-        ref = self.refs(obs, m)
+            self._start_step()
+        # Python floats on the three axes and the dozen surfaces (numpy calls on so few values
+        # cost more than the arithmetic); the same operations in the same order as the array
+        # form, so every value is the same (benchmarks/fingerprint_ctl.py).
+        ref = self.refs(obs, m).tolist()
+        pqr = m.pqr.tolist()
         dt = self.dt
-        err = ref - m.pqr
-        k_f = dt / (cfg.derivative_filter + dt)
-        prev = self._rate_filt.copy()
-        self._rate_filt += k_f * (m.pqr - self._rate_filt)
-        rate_dot = (self._rate_filt - prev) / dt
-        delta = (self.kp * err + self.ki * (self._integ + err * dt)
-                 - cfg.derivative_time * self.kp * rate_dot)
-        u = self._trim + self._gang.T @ delta
-        if self._stab.any():
+        k_f = self._k_f
+        d_gain = self._d_gain
+        filt = self._rate_filt
+        integ = self._integ
+        delta = []
+        err = []
+        for i in range(3):
+            e_i = ref[i] - pqr[i]
+            prev = filt[i]
+            filt[i] = f_i = prev + k_f * (pqr[i] - prev)
+            rate_dot = (f_i - prev) / dt
+            delta.append(self._kp[i] * e_i + self._ki[i] * (integ[i] + e_i * dt)
+                         - d_gain[i] * rate_dot)
+            err.append(e_i)
+        u = [t + x for t, x in zip(self._trim_l, self._gang.T.dot(np.array(delta)).tolist(),
+                                   strict=True)]
+        if self._stab_k:
             stab_rate = stabiliser_rate_limit(m.vcas / KT)
-            rate = float(np.clip(cfg.trim_gain * delta[1] * self._stab_ratio,
-                                 -stab_rate, stab_rate))
-            k = np.flatnonzero(self._stab)[0]
-            self._stab_cmd = float(np.clip(self._stab_cmd + rate * dt, self._lo[k], self._hi[k]))
-            u[self._stab] = self._stab_cmd
-        clipped = np.clip(u, self._lo, self._hi)
+            rate = cfg.trim_gain * delta[1] * self._stab_ratio
+            rate = _clip(rate, -stab_rate, stab_rate)
+            k = self._stab_k[0]
+            self._stab_cmd = _clip(self._stab_cmd + rate * dt, self._lo_l[k], self._hi_l[k])
+            for j in self._stab_k:
+                u[j] = self._stab_cmd
+        clipped = [_clip(x, lo, hi) for x, lo, hi in zip(u, self._lo_l, self._hi_l, strict=True)]
         # conditional integration (anti-windup): freeze an axis whose surfaces saturate
-        saturated = (np.abs(self._gang) > 0) & (np.abs(clipped - u) > 1e-9)[None, :]
-        free = ~saturated.any(axis=1)
-        self._integ += np.where(free, err * dt, 0.0)
-        return self.plumbing.action(clipped, self.reader.throttle_command(obs))
+        sat = [abs(c - x) > 1e-9 for c, x in zip(clipped, u, strict=True)]
+        for i in range(3):
+            free = not any(sat[j] for j in self._support[i])
+            integ[i] = integ[i] + (err[i] * dt if free else 0.0)
+        return self.plumbing.action(np.array(clipped), self.reader.throttle_command(obs))
+
+    def _start_step(self) -> None:
+        """Python-float copies of what every sample reads (after the gain design)."""
+        cfg = self.config
+        dt = self.dt
+        self._k_f = dt / (cfg.derivative_filter + dt)
+        self._kp = self.kp.tolist()
+        self._ki = self.ki.tolist()
+        self._d_gain = (cfg.derivative_time * self.kp).tolist()
+        self._trim_l = self._trim.tolist()
+        self._lo_l, self._hi_l = self._lo.tolist(), self._hi.tolist()
+        self._stab_k = np.flatnonzero(self._stab).tolist()
+        self._support = [np.flatnonzero(np.abs(row) > 0).tolist() for row in self._gang]
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``np.clip`` of one float: NaN stays NaN, else ``min(max(x, lo), hi)`` as numpy's."""
+    if x != x:  # noqa: PLR0124 (NaN test)
+        return x
+    y = x if x > lo else lo
+    return y if y < hi else hi
 
 
 class ConventionalPolicy(DelegatingPolicy):
