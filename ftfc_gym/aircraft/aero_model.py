@@ -212,7 +212,7 @@ class AeroModel:
             vtas: true airspeed, m/s.
             damage: wing-damage increments (dCL, dCD, signed spanwise arm y/b).
         """
-        s, i = schedule, self._i
+        s, i = np.asarray(schedule, dtype=float).tolist(), self._i  # Python floats: same values
         c2v = CHORD_M / (2.0 * vtas)
         dcl, dcd, arm = damage
         return np.array([
@@ -229,7 +229,7 @@ class AeroModel:
 
         Without wind JSBSim's aero rates equal the body rates.
         """
-        s, i = schedule, self._i
+        s, i = np.asarray(schedule, dtype=float).tolist(), self._i  # Python floats: same values
         c2v = CHORD_M / (2.0 * vtas)
         b2v = WINGSPAN_M / (2.0 * vtas)
         ca, sa = math.cos(alpha), math.sin(alpha)

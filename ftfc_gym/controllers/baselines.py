@@ -56,7 +56,6 @@ from .rate_reference import (
     INTEGRAL_LIMIT_DEG_S,
     NdiRateCommand,
     RateReferenceSource,
-    first_order_horizon,
 )
 
 __all__ = [
@@ -164,7 +163,7 @@ class _NdiPinvController:
         self._alpha = self.dt / np.asarray(config.reference_time_constants)
         self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
                                        config.integral_gain, config.integral_limit_deg_s, self.dt)
-        self._x1 = np.zeros((1, 3))
+        self._decay = (1.0 - self._alpha).tolist()  # first_order_horizon's one-step decay
 
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray:
         m = self.reader.read(obs)
@@ -177,12 +176,17 @@ class _NdiPinvController:
         f, g = ctx.rate_model(m, report).evaluate(m.pqr)
         u_prev = ctx.u_measured(m)
         _, filtered = self._command(obs, m)
-        x1 = first_order_horizon(m.pqr, filtered, self._alpha, self._x1)[0]
-        v = (x1 - m.pqr) / self.dt - f
+        # the first step of first_order_horizon(pqr, filtered, alpha) and the NDI law on
+        # Python floats (the same operations: (1 - alpha)**1 is exact)
+        dt = self.dt
+        v = np.array([(r + d * (x - r) - x) / dt - fi for r, d, x, fi in zip(
+            filtered.tolist(), self._decay, m.pqr.tolist(), f.tolist(), strict=True)])
         lo, hi = travel_box(limits, u_prev, self.config.use_fdi)
-        box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, self.dt)
+        box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, dt)
         u = pseudo_inverse_allocate(g, v, box.lower, box.upper, self._w, u_prev)
-        self._command.attained = bool(np.max(np.abs(g @ u - v)) < 1e-6)
+        # the same BLAS product as g @ u; a NaN error counts as not attained, as np.max's
+        self._command.attained = all(abs(a - b) < 1e-6 for a, b in zip(
+            g.dot(u).tolist(), v.tolist(), strict=True))
         return self.plumbing.action(u, self.reader.throttle_command(obs))
 
 

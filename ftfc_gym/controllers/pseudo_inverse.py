@@ -40,7 +40,7 @@ def _eigh(mat: np.ndarray, entries: list[list[float]]) -> tuple[np.ndarray, np.n
     """``np.linalg.eigh(mat)`` (lower triangle): the same LAPACK call and result. A finite
     matrix goes straight to numpy's gufunc (the wrapper's checks cost more than the solve of a
     3x3); anything else through ``np.linalg.eigh``, which raises on what it cannot solve."""
-    if _EIGH_LO is not None and all(math.isfinite(x) for row in entries for x in row):
+    if _EIGH_LO is not None and math.isfinite(sum(sum(row) for row in entries)):  # inf/NaN
         return _EIGH_LO(mat, signature="d->dd")
     return np.linalg.eigh(mat)
 
@@ -221,7 +221,7 @@ def pseudo_inverse_allocate(
     g = np.asarray(g, dtype=float)
     m = g.shape[1]
     w = np.ones(m) if weights is None else np.asarray(weights, dtype=float)
-    if w.shape != (m,) or np.any(w <= 0.0):
+    if w.shape != (m,) or any(x <= 0.0 for x in w.tolist()):
         raise ValueError(f"pseudo-inverse weights must be {m} positive values, got {w}")
     start = np.zeros(m) if u_pref is None else np.asarray(u_pref, dtype=float)
     lower = np.asarray(lower, dtype=float)
