@@ -121,6 +121,17 @@ class AeroModel:
         names = ad.COEFFICIENTS
         self._clean = np.ascontiguousarray(np.stack([t.clean[n] for n in names]))  # (c, m, h)
         self._flap_delta = np.ascontiguousarray(np.stack([t.flap_delta[n] for n in names]).T)
+        # per (Mach, altitude) cell, the corner values and their differences along altitude,
+        # (m-1, h-1, 2, c): rows (i, j) and (i+1, j), and the flap increments' differences;
+        # the same subtractions :meth:`schedule` would make, made once
+        c = self._clean
+        self._corner = np.ascontiguousarray(np.stack([c[:, :-1, :-1], c[:, 1:, :-1]])
+                                            .transpose(2, 3, 0, 1))
+        self._corner_dh = np.ascontiguousarray(
+            np.stack([c[:, :-1, 1:] - c[:, :-1, :-1], c[:, 1:, 1:] - c[:, 1:, :-1]])
+            .transpose(2, 3, 0, 1))
+        fd = self._flap_delta
+        self._flap_step = np.ascontiguousarray(fd[1:] - fd[:-1])
         (q0, s0), (q1, s1) = ad.ELEVATOR_INBOARD_SHARE_QBAR_PSF
         self._share_q = (float(q0), float(q1))
         self._share_s = (float(s0), float(s1))
@@ -156,14 +167,13 @@ class AeroModel:
         """
         i, wm = _segment(mach, self._mach)
         j, wh = _segment(altitude_m / FT, self._alt)
-        c = self._clean
-        lo = c[:, i, j] + wh * (c[:, i, j + 1] - c[:, i, j])
-        hi = c[:, i + 1, j] + wh * (c[:, i + 1, j + 1] - c[:, i + 1, j])
+        # bilinear in (Mach, altitude): lo = c[:, i, j] + wh (c[:, i, j+1] - c[:, i, j]), hi
+        # the same at i + 1, both rows at once from the precomputed corners
+        lo, hi = self._corner[i, j] + wh * self._corner_dh[i, j]
         k, wf = _segment(flap_deg, self._flap)
-        fd = self._flap_delta
         out = np.empty(self._n_sched)
         n = len(ad.COEFFICIENTS)
-        out[:n] = lo + wm * (hi - lo) + fd[k] + wf * (fd[k + 1] - fd[k])
+        out[:n] = lo + wm * (hi - lo) + self._flap_delta[k] + wf * self._flap_step[k]
         _, wq = _segment(qbar_pa / _PSF, self._share_q)
         share_in = self._share_s[0] + wq * (self._share_s[1] - self._share_s[0])
         _, ws = _segment(flap_deg, self._spoiler_flap)
@@ -261,9 +271,10 @@ class AeroModel:
     def static_lift(self, schedule: np.ndarray, cl: float, alphadot: float, vtas: float,
                     pqr: np.ndarray) -> float:
         """The lift coefficient without its pitch-rate and alpha-dot terms (drives the polar)."""
-        s, i = schedule, self._i
+        i = self._i
         c2v = CHORD_M / (2.0 * vtas)
-        return float(cl - (s[i["CLq"]] * float(pqr[1]) + s[i["CLadot"]] * alphadot) * c2v)
+        clq, cladot = float(schedule[i["CLq"]]), float(schedule[i["CLadot"]])
+        return float(cl - (clq * float(pqr[1]) + cladot * alphadot) * c2v)
 
     def coefficients(self, *, mach: float, altitude_m: float, qbar_pa: float, alpha: float,
                      beta: float, alphadot: float, vtas: float, pqr: np.ndarray,

@@ -130,14 +130,17 @@ class _Frozen:
 
 def _wdot_g(fr: _Frozen, pqr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Angular acceleration (3,) and g (3, m) at body rates ``pqr``."""
-    c = fr.rows0 + fr.rate @ pqr
+    # ``x.dot(y)`` is the same BLAS product as ``x @ y``, a cheaper call; the scalars are
+    # Python floats (the same values as numpy's)
+    c = fr.rows0 + fr.rate.dot(pqr)
     cl = fr.cl_static  # the polar uses the lift without its q and alpha-dot terms
-    moment = fr.lmat @ c + fr.lmat[:, 1] * (fr.k * cl * cl) + fr.m_thrust
-    p, q, r = pqr
-    h = fr.inertia @ pqr
-    gyro = np.array([q * h[2] - r * h[1], r * h[0] - p * h[2], p * h[1] - q * h[0]])
-    wdot = fr.inertia_inv @ (moment - gyro)
-    g = fr.a + np.outer((2.0 * fr.k * cl) * fr.b, fr.s_cl) + fr.fixed
+    moment = fr.lmat.dot(c) + fr.lmat[:, 1] * (fr.k * cl * cl) + fr.m_thrust
+    p, q, r = pqr.tolist()
+    h0, h1, h2 = fr.inertia.dot(pqr).tolist()
+    gyro = np.array([q * h2 - r * h1, r * h0 - p * h2, p * h1 - q * h0])
+    wdot = fr.inertia_inv.dot(moment - gyro)
+    # np.outer(k b, s_cl) is this product of a column and a row
+    g = fr.a + ((2.0 * fr.k * cl) * fr.b)[:, None] * fr.s_cl[None, :] + fr.fixed
     return wdot, g
 
 
@@ -180,7 +183,7 @@ class FrozenRateModel:
         if x.shape != (3,):
             raise ValueError(f"pqr must have shape (3,), got {x.shape}")
         wdot, g = _wdot_g(self._frozen, x)
-        return wdot - g @ self._frozen.u, g
+        return wdot - g.dot(self._frozen.u), g
 
     def angular_acceleration(self, pqr: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
         """``f + g u`` (3,) rad/s^2 at body rates ``pqr``; ``u`` defaults to the measured."""
@@ -343,7 +346,7 @@ class OnboardModel:
         if pos.shape != (_N_ALL,):
             raise ValueError(f"positions_all must have shape ({_N_ALL},) in EFFECTOR_NAMES "
                              f"order, got {pos.shape}")
-        if np.isnan(pos).any():
+        if math.isnan(sum(pos.tolist())):  # any NaN (or inf - inf: checked exactly below)
             pos = np.where(np.isnan(pos), rd.lock, pos)
             if np.isnan(pos).any():
                 bad = [EFFECTOR_NAMES[i] for i in np.flatnonzero(np.isnan(pos))]
@@ -382,14 +385,17 @@ def _freeze(aero: AeroModel, rd: _ReportData, sel: np.ndarray, column_on: np.nda
     lmat = _moment_map(qbar, alpha, beta, rd.rp_from_cg)
     s_sel = s_all[:, sel] * column_on
     a = rd.inertia_inv @ (lmat @ s_sel)
-    cl_static = aero.static_lift(sched, float(rows0[0]), adot, vtas, np.zeros(3))
+    cl_static = aero.static_lift(sched, float(rows0[0]), adot, vtas, _ZERO_RATES)
     return _Frozen(rows0=rows0, rate=aero.rate_matrix(sched, alpha, vtas),
                    k=aero.coefficient(sched, "K"), cl_static=cl_static, lmat=lmat,
                    m_thrust=rd.thrust_arm @ thrust,
                    inertia=rd.inertia, inertia_inv=rd.inertia_inv, a=a,
-                   b=rd.inertia_inv @ lmat[:, 1], s_cl=s_sel[0], fixed=np.zeros_like(a),
+                   b=rd.inertia_inv @ lmat[:, 1], s_cl=s_sel[0], fixed=np.zeros(a.shape),
                    u=pos[sel], pqr=np.array([p, q, r]), sched=sched, s_sel=s_sel,
                    air=(alpha, beta, vtas))
+
+
+_ZERO_RATES = (0.0, 0.0, 0.0)  # body rates of the static lift (read only)
 
 
 def _thrust(measured: Mapping[str, float] | np.ndarray) -> np.ndarray:

@@ -213,20 +213,44 @@ def step_box(
     than one sample's travel), the box is the point of the rate-reachable interval closest to the
     travel range: the surface moves back as fast as it can.
     """
-    reach_lo = u_prev - rate_decr * dt
-    reach_hi = u_prev + rate_incr * dt
-    lo = np.maximum(lower, reach_lo)
-    hi = np.minimum(upper, reach_hi)
-    bad = lo > hi
-    if bad.any():
-        point = np.clip(np.clip(u_prev, lower, upper), reach_lo, reach_hi)
-        lo = np.where(bad, point, lo)
-        hi = np.where(bad, point, hi)
-    width = hi - lo
-    pinned = width <= 0.0
-    margin = np.minimum(QP_BOX_MARGIN, 0.25 * width)
-    qlo, qhi = _widen(lo + margin, hi - margin, pinned)
-    return StepBox(lo, hi, qlo, qhi, pinned)
+    # Per surface on Python floats (numpy calls on a dozen values cost more than the
+    # arithmetic): the same operations as the array form, with numpy's NaN propagation in
+    # maximum / minimum, so every value is the same.
+    lo_out, hi_out, qlo_out, qhi_out, pinned_out = [], [], [], [], []
+    half = 0.5 * NARROW_BOX_WIDTH
+    for lt, ht, ri, rd, u in zip(np.asarray(lower, dtype=float).tolist(),
+                                 np.asarray(upper, dtype=float).tolist(),
+                                 np.asarray(rate_incr, dtype=float).tolist(),
+                                 np.asarray(rate_decr, dtype=float).tolist(),
+                                 np.asarray(u_prev, dtype=float).tolist(), strict=True):
+        reach_lo = u - rd * dt
+        reach_hi = u + ri * dt
+        lo = lt if (lt >= reach_lo or lt != lt) else reach_lo  # np.maximum
+        hi = ht if (ht <= reach_hi or ht != ht) else reach_hi  # np.minimum
+        if lo > hi:  # outside travel by more than a sample's reach: the nearest point
+            x = _clip(_clip(u, lt, ht), reach_lo, reach_hi)
+            lo = hi = x
+        width = hi - lo
+        pinned = width <= 0.0
+        quarter = 0.25 * width
+        margin = QP_BOX_MARGIN if (QP_BOX_MARGIN <= quarter or quarter != quarter) else quarter
+        qlo, qhi = lo + margin, hi - margin
+        if qhi - qlo < NARROW_BOX_WIDTH and not pinned:  # widen_narrow
+            mid = 0.5 * (qlo + qhi)
+            qlo, qhi = mid - half, mid + half
+        lo_out.append(lo)
+        hi_out.append(hi)
+        qlo_out.append(qlo)
+        qhi_out.append(qhi)
+        pinned_out.append(pinned)
+    return StepBox(np.array(lo_out), np.array(hi_out), np.array(qlo_out), np.array(qhi_out),
+                   np.array(pinned_out, dtype=bool))
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``np.clip`` of one float (NaN in ``x`` or a bound propagates, as numpy's)."""
+    y = x if (x > lo or x != x) else lo
+    return y if (y < hi or y != y) else hi
 
 
 def widen_narrow(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

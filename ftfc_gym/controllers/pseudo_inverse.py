@@ -33,7 +33,7 @@ def _max_abs(e: Sequence[float] | np.ndarray) -> float:
     """``max |e|`` of a short vector, computed on Python floats (docs/benchmarks.md: why)."""
     if isinstance(e, np.ndarray):
         e = e.tolist()
-    return max(abs(x) for x in e)
+    return max(map(abs, e))  # max() of a sequence: NaN handled as the generator form
 
 
 def _eigh(mat: np.ndarray, entries: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
