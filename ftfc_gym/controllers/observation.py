@@ -254,16 +254,17 @@ class ObservationReader:
         if self._i_thrust is not None:
             self._thrust[:] = state[self._i_thrust]
         fdi = np.asarray(obs["fdi"], dtype=float) if self.has_fdi else None
-        vtas = float(state[self._i_vtas])
+        sl = state.tolist()  # the scalars as Python floats (the same values)
+        vtas = sl[self._i_vtas]
         if not vtas >= MIN_MODEL_VTAS_MPS:  # also NaN
             vtas = ms[5] = MIN_MODEL_VTAS_MPS
             self.sanitised["vtas"] += 1
         return Measured(
-            model_state=ms, pqr=ms[:3], phi=float(state[self._i_phi]),
-            theta=float(state[self._i_theta]), beta=float(state[self._i_beta]),
+            model_state=ms, pqr=ms[:3], phi=sl[self._i_phi],
+            theta=sl[self._i_theta], beta=sl[self._i_beta],
             vtas=vtas,
-            vcas=float(state[self._i_vcas]) if self._i_vcas is not None else float(ms[5]),
-            nz=float(state[self._i_nz]) if self._i_nz is not None else 1.0,
+            vcas=sl[self._i_vcas] if self._i_vcas is not None else float(ms[5]),
+            nz=sl[self._i_nz] if self._i_nz is not None else 1.0,
             positions_all=pos, action_positions=action_pos, thrust_n=self._thrust,
             fdi_vector=fdi,
         )

@@ -121,8 +121,17 @@ class CommandFilter:
         """Advance one step towards ``ref`` (3,) rad/s; returns the filtered reference."""
         if self._rf is None:
             self._rf = np.array(ref, dtype=float)
+            self._step = self.step_max.tolist()
         else:
-            self._rf += np.clip(ref - self._rf, -self.step_max, self.step_max)
+            # np.clip of each axis on Python floats (the same values; NaN propagates)
+            out = []
+            for r, x, s in zip(np.asarray(ref, dtype=float).tolist(), self._rf.tolist(),
+                               self._step, strict=True):
+                d = r - x
+                lo = -s
+                d = d if (d > lo or d != d) else lo  # noqa: PLR0124
+                out.append(x + (d if (d < s or d != d) else s))  # noqa: PLR0124
+            self._rf[:] = out
         return self._rf
 
     def preview(self, ref: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -341,11 +350,21 @@ class RateIntegral:
         if self.gain <= 0.0:
             self._out[:] = ref
             return self._out
+        # on Python floats per axis: the same operations as the array form
+        ref_l = np.asarray(ref, dtype=float).tolist()
+        integ = self._integ.tolist()
         if not frozen:
-            self._integ += (ref - pqr) * self.dt
+            dt = self.dt
             bound = self.limit / self.gain
-            np.clip(self._integ, -bound, bound, out=self._integ)
-        np.add(ref, self.gain * self._integ, out=self._out)
+            lo = -bound
+            for k, (r, x) in enumerate(zip(ref_l, np.asarray(pqr, dtype=float).tolist(),
+                                           strict=True)):
+                v = integ[k] + (r - x) * dt
+                v = v if (v > lo or v != v) else lo  # np.clip; NaN stays  # noqa: PLR0124
+                integ[k] = v if (v < bound or v != v) else bound  # noqa: PLR0124
+            self._integ[:] = integ
+        gain = self.gain
+        self._out[:] = [r + gain * x for r, x in zip(ref_l, integ, strict=True)]
         return self._out
 
 
