@@ -148,6 +148,8 @@ class AeroModel:
         self._t_scaled = np.array([x.scaled_by_effectiveness for x in terms])
         self._n_sched = len(SCHEDULE_NAMES)
         self._i = {n: _S[n] for n in ad.COEFFICIENTS}
+        self._scale_key: bytes | None = None  # effectiveness of the cached term factors
+        self._scale = np.ones(len(terms))
 
     # --- scheduled scalars -------------------------------------------------------------------
     @staticmethod
@@ -203,10 +205,16 @@ class AeroModel:
         Columns are in EFFECTORS order, per rad (per unit for the gear); the flap and engine
         columns are zero (the flaps are not linear, see :meth:`schedule`).
         """
-        w = self._t_factor * schedule[self._t_a] * schedule[self._t_b]
+        schedule = np.asarray(schedule, dtype=float)
+        w = self._t_factor * schedule.take(self._t_a) * schedule.take(self._t_b)
         if effectiveness is not None:
-            eff = np.asarray(effectiveness, dtype=float)[self._t_effector]
-            w = w * np.where(self._t_scaled, eff, 1.0)
+            eff = np.asarray(effectiveness, dtype=float)
+            key = eff.tobytes()
+            if key != self._scale_key:
+                # the per-term factor of this effectiveness (kept while it is unchanged)
+                self._scale_key = key
+                self._scale = np.where(self._t_scaled, eff[self._t_effector], 1.0)
+            w = w * self._scale
         n = self.n_effectors
         return np.bincount(self._t_target, w, minlength=6 * n).reshape(6, n)
 
