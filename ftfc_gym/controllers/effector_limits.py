@@ -233,7 +233,7 @@ def step_box(
         width = hi - lo
         pinned = width <= 0.0
         quarter = 0.25 * width
-        margin = QP_BOX_MARGIN if (QP_BOX_MARGIN <= quarter or quarter != quarter) else quarter
+        margin = QP_BOX_MARGIN if QP_BOX_MARGIN <= quarter else quarter  # NaN width: NaN
         qlo, qhi = lo + margin, hi - margin
         if qhi - qlo < NARROW_BOX_WIDTH and not pinned:  # widen_narrow
             mid = 0.5 * (qlo + qhi)

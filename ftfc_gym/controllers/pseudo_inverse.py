@@ -160,13 +160,14 @@ def redistribute(
         # the step to each surface's bound along du (inf where du is 0)
         room = [(hi_all[j] - ul[j]) / d if d > 0.0 else (lo_all[j] - ul[j]) / d if d != 0.0
                 else inf for j, d in zip(idx, du, strict=True)]
+        # alpha = max(min(1.0, room.min()), 0.0) with numpy's min, which returns NaN if any
+        # room is NaN (then min(1.0, NaN) is 1.0); the rooms are >= 0, so their sum is NaN
+        # exactly when one is
         r_min = min(room)
-        if r_min == r_min:  # noqa: PLR0124 (NaN test: numpy's min propagates NaN, min() not)
-            alpha = 1.0 if r_min > 1.0 else r_min
-        else:
-            alpha = 1.0
-        if not alpha >= 0.0:  # noqa: SIM201 (max(alpha, 0.0): NaN stays NaN)
-            alpha = 0.0 if 0.0 > alpha else alpha
+        total = sum(room)
+        alpha = 1.0 if (total != total or not r_min < 1.0) else r_min  # noqa: PLR0124
+        if 0.0 > alpha:
+            alpha = 0.0
         reach = alpha * (1.0 + 1e-12) + 1e-15
         blocked = False
         for j, d, r in zip(idx, du, room, strict=True):
