@@ -12,7 +12,8 @@ Flies ``--policies`` (default ``conventional,ndi-pinv,ndi-mpc``) on ``--scenario
 ``--duration`` s (default 20 s) when the scenario is longer. Per episode it prints and stores
 the sha256 of the action and of the observation arrays (every step), the assessment's metrics
 and pass/fail, and the CPU time (``time.process_time``) of the episode and of the policy's
-``predict`` calls alone, per simulated second.
+``predict`` calls alone, per simulated second (the first ``predict``, which builds the
+controller, counted apart).
 
 Speed work on the controllers' shared Python must leave every fingerprint bitwise identical;
 ``--compare`` (an ``--npz`` of an earlier run) prints the largest action difference (in the
@@ -65,10 +66,14 @@ def fly(policy: str, scenario: str, seed: int, duration: float) -> dict[str, Any
         start = np.ones((1,), dtype=bool)
         done = False
         pcpu = 0.0
+        first_cpu = None
         while not done:
             p0 = time.process_time()
             a, _ = pol.predict(obs, state=None, episode_start=start, deterministic=True)
-            pcpu += time.process_time() - p0
+            if first_cpu is None:  # builds the controller (tables, gain design): kept apart
+                first_cpu = time.process_time() - p0
+            else:
+                pcpu += time.process_time() - p0
             start = np.zeros((1,), dtype=bool)
             actions.append(np.array(a, copy=True))
             obs, _, term, trunc, _ = env.step(a)
@@ -88,8 +93,9 @@ def fly(policy: str, scenario: str, seed: int, duration: float) -> dict[str, Any
             "sim_s": sim, "actions_sha256": _sha([act]), "obs_sha256": _sha(observations),
             "passed": bool(rep.passed),
             "criteria": {c.name: [c.value, bool(c.passed)] for c in rep.criteria},
-            "metrics": metrics, "cpu_s": cpu, "policy_cpu_s": pcpu,
-            "policy_cpu_per_sim_s": pcpu / sim, "cpu_per_sim_s": cpu / sim,
+            "metrics": metrics, "cpu_s": cpu, "policy_first_step_cpu_s": first_cpu,
+            "policy_cpu_s": pcpu, "policy_cpu_per_sim_s": pcpu / (sim - float(
+                env.unwrapped.control_dt)), "cpu_per_sim_s": cpu / sim,
             "_actions": act, "_half_range": half}
 
 
