@@ -39,7 +39,7 @@ from typing import Literal
 
 import numpy as np
 
-from .effector_limits import StepBox, widen_narrow
+from .effector_limits import NARROW_BOX_WIDTH, StepBox, widen_narrow
 from .qp_solver import FixedPatternQP, OsqpSettings, QpResult, SparsePattern
 
 __all__ = ["MpcCost", "MpcSolution", "NdiMpcQP"]
@@ -197,6 +197,13 @@ class NdiMpcQP:
         hi = np.asarray(upper, float)
         self._l[n_dyn:self._rate0] = np.tile(lo, n_h)
         self._u[n_dyn:self._rate0] = np.tile(hi, n_h)
+        # the rate rows' bounds are the same for every j >= 1: (N - 1, m) views, and the row
+        # they hold as Python floats (only the columns that move are written, see
+        # _set_rate_rows)
+        rate_shape = (max(n_h - 1, 0), m)
+        self._rate_l = self._l[self._rate0:].reshape(rate_shape)
+        self._rate_u = self._u[self._rate0:].reshape(rate_shape)
+        self._rate_row: tuple[list[float], list[float]] | None = None
         self._set_rate_rows(np.asarray(rate_incr, float), np.asarray(rate_decr, float))
         mid = 0.5 * (lo + hi)
         self._l[:3] = self._u[:3] = -(g_nominal @ mid)
@@ -206,26 +213,66 @@ class NdiMpcQP:
         self._rates_key: tuple[bytes, bytes] | None = None
         # hot-path buffers and views (no allocation per sample beyond OSQP's solution copy)
         self._dyn_l = self._l[:n_dyn].reshape(n_h, 3)
+        self._dyn_l0 = self._dyn_l[0]
+        self._dyn_u = self._u[:n_dyn].reshape(n_h, 3)
+        self._box0_l = self._l[n_dyn:n_dyn + m]
+        self._box0_u = self._u[n_dyn:n_dyn + m]
         self._travel_l = self._l[n_dyn + m:self._rate0].reshape(n_h - 1, m)
         self._travel_u = self._u[n_dyn + m:self._rate0].reshape(n_h - 1, m)
         self._travel_key: tuple[bytes, bytes] | None = None
         self._q_nu = self._qvec[n_u:].reshape(n_h, 3)
+        self._q_u0 = self._qvec[:m]
+        self._merged = cost == "merged"
         self._g_used = np.broadcast_to(g_nominal, (n_h, 3, m)).copy()
         self._g_scale = float(np.max(np.abs(g_nominal)))
         self._g_diff = np.empty((n_h, 3, m))
+        self._g_absdiff = np.empty((n_h, 3, m))
         self._comp = np.empty((n_h, 3))
+        self._comp3 = self._comp[:, :, None]
         self._blocks = np.empty((max(n_h - 1, 0), 3, 3))
         self._eye_dt = np.eye(3) / dt
         self._warm = np.empty(self.n_var)
+        # x advanced one step, the last step repeated, as one gather (see shifted)
+        self._shift_idx = np.concatenate([
+            np.arange(m, n_u), np.arange(n_u - m, n_u),
+            np.arange(n_u + 3, self.n_var), np.arange(self.n_var - 3, self.n_var)])
+        self._warm_u3 = self._warm[:n_u].reshape(n_h, m)[:, :, None]
         self._reuse_tol = float(reuse_tol)
         self._check_tol = float(settings.eps_abs)
 
     def _set_rate_rows(self, rate_incr: np.ndarray, rate_decr: np.ndarray) -> None:
-        if self.horizon > 1:
-            lo, hi = widen_narrow(-rate_decr * self.dt, rate_incr * self.dt)
-            shape = (self.horizon - 1, self.m)
-            self._l[self._rate0:].reshape(shape)[:] = lo  # views: every row the same
-            self._u[self._rate0:].reshape(shape)[:] = hi
+        """Load the rate rows' bounds ``widen_narrow(-rate_decr T, rate_incr T)`` (the same
+        for every ``j >= 1``), writing only the columns whose bounds moved.
+
+        The bounds are computed on Python floats, element by element as ``widen_narrow``
+        does on arrays (the same IEEE operations, so the same values): the stabiliser's rate
+        limit is scheduled on airspeed and changes every sample, and a dozen numpy calls on
+        11-element arrays cost more than this loop."""
+        if self.horizon <= 1:
+            return
+        dt = self.dt
+        width_min = NARROW_BOX_WIDTH
+        half = 0.5 * NARROW_BOX_WIDTH
+        los, his = [], []
+        for inc, dec in zip(rate_incr.tolist(), rate_decr.tolist(), strict=True):
+            lo = -dec * dt
+            hi = inc * dt
+            width = hi - lo
+            if width < width_min and not width <= 0.0:  # narrow and not pinned: widen
+                mid = 0.5 * (lo + hi)
+                lo, hi = mid - half, mid + half
+            los.append(lo)
+            his.append(hi)
+        row = self._rate_row
+        if row is None:
+            self._rate_l[:] = los
+            self._rate_u[:] = his
+        else:
+            for i, (lo, hi, lo_old, hi_old) in enumerate(zip(los, his, *row, strict=True)):
+                if lo != lo_old or hi != hi_old:  # a NaN is always written
+                    self._rate_l[:, i] = lo
+                    self._rate_u[:, i] = hi
+        self._rate_row = (los, his)
 
     def solve(
         self,
@@ -257,7 +304,7 @@ class NdiMpcQP:
             warm_x: optional primal warm start (n_var,); its deflections are also the
                 linearisation point ``ū`` of the factorisation reuse.
         """
-        n_h, m = self.horizon, self.m
+        n_h = self.horizon
         data = self._a_data
         dyn = self._dyn_l
         np.negative(c_stack, out=dyn)
@@ -272,27 +319,27 @@ class NdiMpcQP:
                 matrix_dirty = True
             dyn[0] -= (a_stack[0] + self._eye_dt) @ x0
         else:
-            dyn[0] -= x0 / self.dt
+            self._dyn_l0 -= x0 / self.dt
         diff = self._g_diff
         np.subtract(g_stack, self._g_used, out=diff)
-        change = max(float(diff.max()), -float(diff.min()))
-        guess = None
+        # max |g - g_s|: the same value as max(diff.max(), -diff.min()), NaN included
+        change = float(np.abs(diff, out=self._g_absdiff).max())
+        guess3 = None
         if change == 0.0:
             pass
         elif (not coupled and warm_x is not None and self._reuse_tol > 0.0
               and change <= self._reuse_tol * self._g_scale):
-            guess = warm_x[: self._n_u].reshape(n_h, m)
-            comp = self._comp
-            np.matmul(diff, guess[:, :, None], out=comp[:, :, None])
-            dyn -= comp
+            guess3 = (self._warm_u3 if warm_x is self._warm
+                      else warm_x[: self._n_u].reshape(n_h, self.m)[:, :, None])
+            np.matmul(diff, guess3, out=self._comp3)
+            dyn -= self._comp
         else:
             self._load_g(g_stack)
             matrix_dirty = True
         lb, ub = self._l, self._u
-        ub[: 3 * n_h] = lb[: 3 * n_h]
-        b0 = self._box0
-        lb[b0:b0 + m] = box0.qp_lower
-        ub[b0:b0 + m] = box0.qp_upper
+        np.copyto(self._dyn_u, dyn)
+        self._box0_l[:] = box0.qp_lower
+        self._box0_u[:] = box0.qp_upper
         if n_h > 1:
             key = (travel_lower.tobytes(), travel_upper.tobytes())
             if key != self._travel_key:
@@ -304,14 +351,15 @@ class NdiMpcQP:
             if rkey != self._rates_key:
                 self._set_rate_rows(rate_incr, rate_decr)
                 self._rates_key = rkey
-        qv = self._qvec
-        np.matmul(ref, self._q, out=self._q_nu)
-        self._q_nu *= -2.0
-        if self.cost == "merged":
-            np.multiply(self._ru, u_prev, out=qv[:m])
-            qv[:m] *= -2.0
+        q_nu = self._q_nu
+        np.matmul(ref, self._q, out=q_nu)
+        q_nu *= -2.0
+        if self._merged:
+            q_u0 = self._q_u0
+            np.multiply(self._ru, u_prev, out=q_u0)
+            q_u0 *= -2.0
         qp = self._qp
-        qp.update_vectors(qv, lb, ub)
+        qp.update_vectors(self._qvec, lb, ub)
         refactor = 0
         if matrix_dirty:
             qp.update_matrices(None, data)
@@ -320,14 +368,14 @@ class NdiMpcQP:
             qp.warm_start(warm_x)
         res: QpResult = qp.solve()
         iterations = res.iterations
-        if guess is not None and res.solved:
+        if guess3 is not None and res.solved:
             # the linearisation error (g - g_s)(u - ū) of the kept factorisation
-            du = res.x[: self._n_u].reshape(n_h, m) - guess
-            np.matmul(diff, du[:, :, None], out=self._comp[:, :, None])
+            du = res.x[: self._n_u].reshape(n_h, self.m) - guess3[:, :, 0]
             comp = self._comp
-            if max(float(comp.max()), -float(comp.min())) > self._check_tol:
-                dyn += np.matmul(diff, guess[:, :, None])[:, :, 0]  # undo the compensation
-                ub[: 3 * n_h] = lb[: 3 * n_h]
+            np.matmul(diff, du[:, :, None], out=self._comp3)
+            if float(np.abs(comp).max()) > self._check_tol:
+                dyn += np.matmul(diff, guess3)[:, :, 0]  # undo the compensation
+                np.copyto(self._dyn_u, dyn)
                 self._load_g(g_stack)
                 qp.update_vectors(None, lb, ub)
                 qp.update_matrices(None, data)
@@ -336,10 +384,11 @@ class NdiMpcQP:
                 res = qp.solve()
                 iterations += res.iterations
         x = res.x
+        n_u = self._n_u
         return MpcSolution(
             x,
-            x[: self._n_u].reshape(n_h, m),
-            x[self._n_u:].reshape(n_h, 3),
+            x[:n_u].reshape(n_h, self.m),
+            x[n_u:].reshape(n_h, 3),
             res.solved,
             res.status,
             iterations,
@@ -347,9 +396,10 @@ class NdiMpcQP:
         )
 
     def _load_g(self, g_stack: np.ndarray) -> None:
-        self._g_used[:] = g_stack
+        np.copyto(self._g_used, g_stack)
         self._a_data[self._g_idx] = g_stack.ravel()
-        self._g_scale = max(float(g_stack.max()), -float(g_stack.min()), 1e-300)
+        # max(|g|max, 1e-300): the value of max(g.max(), -g.min(), 1e-300), NaN included
+        self._g_scale = max(float(np.abs(g_stack, out=self._g_absdiff).max()), 1e-300)
 
     def cold_start(self) -> None:
         """Forget OSQP's iterates (the next solve starts from zero)."""
@@ -359,10 +409,4 @@ class NdiMpcQP:
         """A primal guess for the next sample: ``x`` advanced one step, last step repeated.
 
         Returns an internal buffer, overwritten by the next call."""
-        m, n_u = self.m, self._n_u
-        out = self._warm
-        out[: n_u - m] = x[m:n_u]
-        out[n_u - m:n_u] = x[n_u - m:n_u]
-        out[n_u:-3] = x[n_u + 3:]
-        out[-3:] = x[-3:]
-        return out
+        return np.take(x, self._shift_idx, out=self._warm)

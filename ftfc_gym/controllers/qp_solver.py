@@ -14,6 +14,7 @@ cost is measured in ``docs/benchmarks.md``). Our bounds are always finite, so no
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,11 +150,11 @@ class FixedPatternQP:
     ) -> None:
         """Replace q, l, u (finite float arrays; ``None`` keeps one). Cheap: no factorisation
         unless a constraint row changes between equality and inequality."""
-        self._ext.update_data_vec(q=q, l=lower, u=upper)
+        self._ext.update_data_vec(q, lower, upper)  # positional: cheaper in pybind11
 
     def update_matrices(self, p_data: np.ndarray | None, a_data: np.ndarray | None) -> None:
         """Replace the values of P and/or A (CSC order of the patterns); refactors the KKT."""
-        self._ext.update_data_mat(P_x=p_data, P_i=None, A_x=a_data, A_i=None)
+        self._ext.update_data_mat(p_data, None, a_data, None)  # P_x, P_i, A_x, A_i
 
     def warm_start(self, x: np.ndarray) -> None:
         """Start the next solve from primal ``x`` (the dual iterate is kept)."""
@@ -170,5 +171,7 @@ class FixedPatternQP:
         ext.solve()
         info = ext.info
         x = ext.solution.x  # a new array on every access
-        solved = info.status_val == SOLVED and bool(np.isfinite(x).all())
+        # a finite sum has finite terms; only an infinite or NaN sum needs the full check
+        solved = info.status_val == SOLVED and (math.isfinite(x.sum())
+                                                or bool(np.isfinite(x).all()))
         return QpResult(x, solved, info.status, info.iter)
