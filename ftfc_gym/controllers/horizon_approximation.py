@@ -73,15 +73,15 @@ class HorizonApproximation:
                 f"model.evaluate returned f {f0.shape}, g {g0.shape}; expected (3,) and "
                 f"{self.g.shape[1:]}"
             )
-        self.g[0] = g0
-        self.c[0] = f0
         option, n_h = self.option, self.horizon
         if option == "frozen" or (option == "previous" and previous_nu is None) or n_h == 1:
-            self.g[1:] = g0
-            self.c[1:] = f0
+            self.g[:] = g0  # every step the measured state's model
+            self.c[:] = f0
             if self.a is not None:
                 self._fill_jacobian(model, x0, u_prev, f0)
             return f0, g0
+        self.g[0] = g0
+        self.c[0] = f0
         if option == "jacobian":
             self.g[1:] = g0
             self._fill_jacobian(model, x0, u_prev, f0)

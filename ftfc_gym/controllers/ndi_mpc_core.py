@@ -34,6 +34,7 @@ counts measured after a jam).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -98,7 +99,18 @@ class Diagnostics:
 
 
 def _violation(u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
-    return max(float((lo - u).max()), float((u - hi).max()), 0.0)
+    """``max(float((lo - u).max()), float((u - hi).max()), 0.0)`` on Python floats: four
+    numpy reductions on 11 values cost about three times this loop. A NaN sticks as numpy's
+    ``max`` propagates it."""
+    below = above = -math.inf
+    for x, a, b in zip(u.tolist(), lo.tolist(), hi.tolist(), strict=True):
+        d = a - x
+        if below == below and not d <= below:  # larger, or the first NaN
+            below = d
+        d = x - b
+        if above == above and not d <= above:
+            above = d
+    return max(below, above, 0.0)
 
 
 def _max_abs(e: np.ndarray) -> float:
@@ -168,7 +180,9 @@ class NdiMpcCore:
         if self._alloc is not None:
             self._alloc.cold_start()
         self._last_limits: EffectorLimits | None = None
-        self._last_arrays: tuple[object, ...] | None = None
+        self._last_key: bytes | None = None  # travel, effectiveness, availability of the plan
+        self._rate_ref: tuple[tuple[list[float], list[float]], ...] = ()  # its rates, bounds
+        self._unit_effectiveness = False
 
     def _forget_plan(self) -> None:
         self._plan_x: np.ndarray | None = None
@@ -185,20 +199,30 @@ class NdiMpcCore:
         self._last_limits = limits
         key = b"".join(a.tobytes() for a in (limits.lower, limits.upper, limits.effectiveness,
                                              limits.available))
-        rates = (limits.rate_incr, limits.rate_decr)
-        prev = self._last_arrays
+        prev = self._last_key
         if prev is None:
             changed = False
-        elif key != prev[0]:
+        elif key != prev:
             changed = True
         else:
-            for a, b in zip(rates, prev[1:], strict=True):
-                if np.any(np.abs(a - b) > RATE_LIMIT_CHANGE_TOL * np.abs(b)):
+            # |a - b| > tol |b| per surface, on Python floats (the same IEEE operations as on
+            # arrays; a scheduled stabiliser rate brings new limits every sample)
+            for a, (b, bound) in zip((limits.rate_incr, limits.rate_decr), self._rate_ref,
+                                     strict=True):
+                if any(abs(x - y) > t for x, y, t in zip(a.tolist(), b, bound, strict=True)):
                     changed = True
                     break
             else:
                 return False  # rates within the tolerance: keep the plan's reference
-        self._last_arrays = (key, *(a.copy() for a in rates))
+        self._last_key = key
+        refs = []
+        for a in (limits.rate_incr, limits.rate_decr):
+            b = a.tolist()
+            refs.append((b, [RATE_LIMIT_CHANGE_TOL * abs(y) for y in b]))
+        self._rate_ref = tuple(refs)
+        # effectiveness 1 everywhere (the policy's: its onboard model applies the report)
+        # leaves g as it is, so the product is skipped (x * 1.0 == x exactly)
+        self._unit_effectiveness = all(e == 1.0 for e in limits.effectiveness.tolist())
         return changed
 
     def _fallback(
@@ -283,7 +307,7 @@ class NdiMpcCore:
 
         approx = self._approx
         f0, g0 = approx.fill(model, x0, ref, u_prev, self._plan_nu)
-        if cfg.use_fdi:
+        if cfg.use_fdi and not self._unit_effectiveness:
             eff = limits.effectiveness
             approx.g *= eff
             g0 = g0 * eff

@@ -208,6 +208,9 @@ class NdiMpcPolicyConfig:
 
 # ----------------------------------------------------------------------------------------------
 # diagnostics
+_FALLBACK_CODES: dict[str, int] = {kind: kind.code for kind in Fallback}
+"""Fallback kind (or its ``str`` value: a ``StrEnum`` hashes as its value) -> log code."""
+
 class DiagnosticsLog:
     """Ring buffer of per-step diagnostics (preallocated; scalars only).
 
@@ -236,7 +239,8 @@ class DiagnosticsLog:
         i = self.count % self.size
         self.step_time_s[i] = d.step_time_s
         self.iterations[i] = d.iterations
-        self.fallback[i] = Fallback(d.fallback).code
+        code = _FALLBACK_CODES.get(d.fallback)
+        self.fallback[i] = Fallback(d.fallback).code if code is None else code
         self.solved[i] = d.status == "solved"
         self.moment_residual[i] = d.moment_residual
         self.count += 1
