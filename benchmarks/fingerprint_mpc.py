@@ -2,6 +2,7 @@
 
     python benchmarks/fingerprint_mpc.py --out /tmp/fp_new            # record
     python benchmarks/fingerprint_mpc.py --out /tmp/fp_new --compare /tmp/fp_base
+    python benchmarks/fingerprint_mpc.py --out /tmp/t_new --timing 3     # CPU per simulated s
 
 Flies ``ndi-mpc`` and ``ndi-pinv`` (seeds 0 and 1, the campaign's disturbances,
 :func:`~ftfc_gym.evaluation.compare.campaign_env_kwargs`) on ``nominal``, ``hydraulic-loss``,
@@ -175,14 +176,53 @@ def compare(new: list[dict[str, Any]], new_cmd: dict[str, np.ndarray], base_dir:
     return lines, ok_all
 
 
+TIMING_SCENARIOS = ("nominal", "hydraulic-loss", "elevator-stuck",
+                    "aggressive-roll-pitch-reduced-fc6")
+
+
+def timing(reps: int, policies: list[str]) -> list[dict[str, Any]]:
+    """CPU time (``time.process_time``) per simulated second of the control loop (policy and
+    env step) of seed 0 of each policy on :data:`TIMING_SCENARIOS`, the least of ``reps``
+    flights (the policies alternate, so both see the same load), and the MPC-specific cost
+    (``ndi-mpc`` minus ``ndi-pinv``)."""
+    best: dict[tuple[str, str], float] = {}
+    for _ in range(reps):
+        for scenario in TIMING_SCENARIOS:
+            for policy in policies:
+                e, _ = fly(policy, scenario, 0, SCENARIOS.get(scenario))
+                rate = e["cpu_s"] / e["sim_s"]
+                key = (policy, scenario)
+                best[key] = min(best.get(key, rate), rate)
+    rows = []
+    for scenario in TIMING_SCENARIOS:
+        row: dict[str, Any] = {"scenario": scenario}
+        for policy in policies:
+            row[policy] = best[(policy, scenario)]
+        if "ndi-mpc" in row and "ndi-pinv" in row:
+            row["mpc_specific"] = row["ndi-mpc"] - row["ndi-pinv"]
+        rows.append(row)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="directory for the results")
     ap.add_argument("--compare", type=Path, default=None, help="a recorded run's directory")
     ap.add_argument("--policies", default=",".join(POLICIES))
+    ap.add_argument("--timing", type=int, default=0, metavar="REPS",
+                    help="instead of the fingerprint: CPU s per simulated s, least of REPS")
     args = ap.parse_args(argv)
     print(f"ftfc_gym from {Path(ftfc_gym.__file__).parent}")
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.timing > 0:
+        rows = timing(args.timing, [p for p in args.policies.split(",") if p])
+        cols = [c for c in rows[0] if c != "scenario"]
+        print("CPU s per simulated s (least of", args.timing, "flights, seed 0)")
+        print(f"{'scenario':36s}" + "".join(f"{c:>14s}" for c in cols))
+        for r in rows:
+            print(f"{r['scenario']:36s}" + "".join(f"{r[c]:14.4f}" for c in cols))
+        (args.out / "timing.json").write_text(json.dumps(rows, indent=1))
+        return 0
     entries, cmds = [], {}
     for policy in [p for p in args.policies.split(",") if p]:
         for scenario, duration in SCENARIOS.items():
