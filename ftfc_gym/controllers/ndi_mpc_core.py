@@ -181,7 +181,8 @@ class NdiMpcCore:
             self._alloc.cold_start()
         self._last_limits: EffectorLimits | None = None
         self._last_key: bytes | None = None  # travel, effectiveness, availability of the plan
-        self._rate_ref: tuple[tuple[list[float], list[float]], ...] = ()  # its rates, bounds
+        # the plan's rate limits (rate_incr then rate_decr) and RATE_LIMIT_CHANGE_TOL times them
+        self._rate_ref: tuple[list[float], list[float]] = ([], [])
         self._unit_effectiveness = False
 
     def _forget_plan(self) -> None:
@@ -207,19 +208,19 @@ class NdiMpcCore:
         else:
             # |a - b| > tol |b| per surface, on Python floats (the same IEEE operations as on
             # arrays; a scheduled stabiliser rate brings new limits every sample)
-            for a, (b, bound) in zip((limits.rate_incr, limits.rate_decr), self._rate_ref,
-                                     strict=True):
-                if any(abs(x - y) > t for x, y, t in zip(a.tolist(), b, bound, strict=True)):
+            rates = limits.rate_incr.tolist() + limits.rate_decr.tolist()
+            ref, bound = self._rate_ref
+            if len(rates) != len(ref):
+                raise ValueError(f"expected {len(ref)} rate limits, got {len(rates)}")
+            for x, y, t in zip(rates, ref, bound):  # noqa: B905 (lengths checked above)
+                if abs(x - y) > t:
                     changed = True
                     break
             else:
                 return False  # rates within the tolerance: keep the plan's reference
         self._last_key = key
-        refs = []
-        for a in (limits.rate_incr, limits.rate_decr):
-            b = a.tolist()
-            refs.append((b, [RATE_LIMIT_CHANGE_TOL * abs(y) for y in b]))
-        self._rate_ref = tuple(refs)
+        ref = limits.rate_incr.tolist() + limits.rate_decr.tolist()
+        self._rate_ref = (ref, [RATE_LIMIT_CHANGE_TOL * abs(y) for y in ref])
         # effectiveness 1 everywhere (the policy's: its onboard model applies the report)
         # leaves g as it is, so the product is skipped (x * 1.0 == x exactly)
         self._unit_effectiveness = all(e == 1.0 for e in limits.effectiveness.tolist())
