@@ -168,6 +168,7 @@ class Plant:
         self._state_nodes = [node(p) for _, p, _ in STATE_FIELDS]
         self._state_scale = np.array([s for _, _, s in STATE_FIELDS])
         self._cmd_nodes = [node(e.cmd_property) for e in EFFECTORS]
+        self._cmd_setters = [n.set_double_value for n in self._cmd_nodes]
         self._pos_nodes = [node(e.pos_property) for e in EFFECTORS]
         self._eff_nodes = [node(e.effectiveness_property) for e in EFFECTORS]
         self._stuck_nodes = [node(f"{e.actuator_name}/malfunction/fail_stuck")
@@ -220,17 +221,25 @@ class Plant:
         Commands outside the travel are clipped by the actuators; NaN or inf raises.
         """
         values = np.asarray(positions, dtype=float)
-        idx = range(len(EFFECTORS)) if indices is None else indices
-        if values.shape != (len(idx),):
-            raise ValueError(f"expected {len(idx)} effector commands, got shape {values.shape}")
-        if not np.all(np.isfinite(values)):
-            bad = [EFFECTORS[i].name for i, v in zip(idx, values, strict=True)
+        n = len(EFFECTORS) if indices is None else len(indices)
+        if values.shape != (n,):
+            raise ValueError(f"expected {n} effector commands, got shape {values.shape}")
+        # Python floats: one tolist and a sum test cost less than numpy's isfinite/all on a
+        # few dozen values (a sum of finite values can overflow: then each is tested)
+        vals = values.tolist()
+        if not math.isfinite(sum(vals)) and not all(map(math.isfinite, vals)):
+            idx = range(n) if indices is None else indices
+            bad = [EFFECTORS[i].name for i, v in zip(idx, vals, strict=True)
                    if not math.isfinite(v)]
             raise ValueError(f"non-finite effector commands for {bad}")
-        nodes = self._cmd_nodes
-        cmds = self._commands
-        for i, v in zip(idx, values.tolist(), strict=True):
-            nodes[i].set_double_value(v)
+        if indices is None:  # the fault layer's path: every effector, in order
+            for set_cmd, v in zip(self._cmd_setters, vals, strict=True):
+                set_cmd(v)
+            self._commands[:] = values
+            return
+        setters, cmds = self._cmd_setters, self._commands
+        for i, v in zip(indices, vals, strict=True):
+            setters[i](v)
             cmds[i] = v
 
     def set_command(self, name: str, value: float) -> None:

@@ -356,8 +356,9 @@ class FlightControlEnv(gym.Env):
         d, refs = self._data, self._refs
         head = self.task_spec.head(d.state_values, refs.values, d.err_values, refs.targets,
                                    self._io.positions, d.action_values, d.trim_action_values)
-        self._recorder.row(self._k)[:] = head
-        return self._observer.publish(head, refs.values, self.np_random, fdi_report)
+        row = self._recorder.row(self._k)
+        row[:] = head  # one conversion of the Python floats; the observer copies the row
+        return self._observer.publish(row, refs.values, self.np_random, fdi_report)
 
     # ------------------------------------------------------------------------------ results
     def trajectory(self) -> Trajectory:

@@ -1,10 +1,14 @@
 """Observation assembly: the head of true values, sensor errors, clipping and the FDI key.
 
 Each step the env hands :meth:`Observer.publish` the *head*: the values of every observation
-key except ``fdi``, in layout order, as Python floats (the same row the recorder keeps). The
-observer copies it into a float64 work vector, adds sensor noise and bias (then recomputes the
-measured errors), clips it to the bounds, refreshes the ``fdi`` tail when the report changed
-(:func:`~ftfc_gym.envs.fdi_codec.encode_fdi`) and returns float32 arrays per key.
+key except ``fdi``, in layout order, true values (the recorder's row of the step, or Python
+floats). The observer copies it into a float64 work vector, adds sensor noise and bias (then
+recomputes the measured errors), clips it to the bounds, refreshes the ``fdi`` tail when the
+report changed (:func:`~ftfc_gym.envs.fdi_codec.encode_fdi`) and returns float32 arrays per key.
+
+It runs every control step, so it makes few numpy calls: a numpy call costs 0.3-1 us whatever
+the size of a dozen-element array, and scalar work (the three or six measured errors) is
+cheaper in Python floats, with the same IEEE-754 results (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -59,9 +63,20 @@ class Observer:
         self._keys = tuple(layout.keys)
         self._getter = operator.itemgetter(*slices.values())
         self._views = {k: self._buf[sl] for k, sl in slices.items()}
-        self._err_slices = [slices[k] for k in ("err_rates", "err_attitude") if k in slices]
-        self._tracked_arr = np.array([_I[c] for c in tracked])
+        # where the measured errors go in the head, in ``tracked`` order (err_rates then
+        # err_attitude): a slice when contiguous (every task but the manoeuvre's), else indices
+        err_pos = [j for k in ("err_rates", "err_attitude") if k in slices
+                   for j in range(slices[k].start, slices[k].stop)]
+        if len(err_pos) != len(tracked):
+            raise ValueError(f"layout has {len(err_pos)} error channels for the tracked "
+                             f"states {list(tracked)}")
+        contiguous = err_pos == list(range(err_pos[0], err_pos[0] + len(err_pos)))
+        self._err_dest: slice | np.ndarray = (
+            slice(err_pos[0], err_pos[-1] + 1) if contiguous else np.array(err_pos, np.intp))
+        self._tracked_arr = np.array([_I[c] for c in tracked], dtype=np.intp)
         self._wrap_idx = [i for i, c in enumerate(tracked) if c in ("phi", "psi")]
+        self._state = self._tmp[:_N_STATE]
+        self._fdi_out = self._tmp[h:]
         self._noise_std: np.ndarray | None = None
         self._bias: np.ndarray | None = None
 
@@ -75,10 +90,12 @@ class Observer:
         else:
             self._noise_std = self._bias = None
 
-    def publish(self, head: Sequence[float], ref_values: Sequence[float], rng: np.random.Generator,
-                fdi_report: FdiReport | None) -> dict[str, np.ndarray]:
-        """The observation of ``head`` (see the module docstring); ``fdi_report``: the report
-        to encode now (``None``: keep the ``fdi`` key as it is)."""
+    def publish(self, head: Sequence[float] | np.ndarray, ref_values: Sequence[float],
+                rng: np.random.Generator, fdi_report: FdiReport | None
+                ) -> dict[str, np.ndarray]:
+        """The observation of ``head`` (see the module docstring); ``ref_values``: the
+        references of the tracked states; ``fdi_report``: the report to encode now
+        (``None``: keep the ``fdi`` key as it is)."""
         th = self._tmp_head
         th[:] = head
         if self._noise_std is not None:
@@ -94,8 +111,7 @@ class Observer:
             np.copyto(th, self._lo_head, where=below)
             np.copyto(th, self._hi_head, where=above)
         if fdi_report is not None:
-            np.clip(encode_fdi(fdi_report), self._lo_fdi, self._hi_fdi,
-                    out=self._tmp[self.head_len:])
+            np.clip(encode_fdi(fdi_report), self._lo_fdi, self._hi_fdi, out=self._fdi_out)
         if self.copy:
             return dict(zip(self._keys, self._getter(self._tmp.astype(np.float32)),
                             strict=False))
@@ -105,16 +121,14 @@ class Observer:
     def _add_sensor_errors(self, head: np.ndarray, ref_values: Sequence[float],
                            rng: np.random.Generator) -> None:
         """Turn the true head into measurements: bias and white noise on the state, the
-        errors recomputed from the measured state."""
-        m = head[:_N_STATE]
+        errors recomputed from the measured state (reference - measured, phi and psi
+        wrapped to [-pi, pi))."""
+        m = self._state  # the state channels of ``head`` (the work vector's first block)
         m += self._bias
-        m += rng.standard_normal(_N_STATE) * self._noise_std
-        err = np.subtract(ref_values, m[self._tracked_arr])
-        if self._wrap_idx:
-            w = self._wrap_idx
-            err[w] = (err[w] + _PI) % _TWO_PI - _PI
-        j = 0
-        for sl in self._err_slices:
-            n = sl.stop - sl.start
-            head[sl] = err[j:j + n]
-            j += n
+        noise = rng.standard_normal(_N_STATE)
+        noise *= self._noise_std
+        m += noise
+        err = [r - x for r, x in zip(ref_values, m[self._tracked_arr].tolist(), strict=True)]
+        for j in self._wrap_idx:
+            err[j] = (err[j] + _PI) % _TWO_PI - _PI
+        head[self._err_dest] = err

@@ -40,6 +40,7 @@ _GEAR_IDX = [e.index for e in EFFECTORS if e.group == "gear"]
 assert len(_FLAP_IDX) == 2 and len(_GEAR_IDX) == 1
 _I_PSI, _I_NORTH, _I_EAST = (STATE_CHANNELS.index(c) for c in ("psi", "north", "east"))
 ENGINE_INDEX = [e.index for e in EFFECTORS if e.group == "engine"]
+_ENGINE_IDX_ARR = np.array(ENGINE_INDEX, dtype=np.intp)
 
 
 class PlantIO:
@@ -59,6 +60,7 @@ class PlantIO:
         self.plant = plant
         act_idx = [e.index for e in effectors]
         self._act_idx = act_idx
+        self._act_idx_arr = np.array(act_idx, dtype=np.intp)
         lo = np.array([e.min_value for e in effectors])
         hi = np.array([e.max_value for e in effectors])
         self._mid, self._half = 0.5 * (hi + lo), 0.5 * (hi - lo)
@@ -123,7 +125,9 @@ class PlantIO:
                     set_cmd(throttle)
             return
         full = self._full
-        full[self._act_idx] = self._mid + self._half * np.array(act)
+        # Python floats (the same IEEE-754 products and sums as numpy's), one numpy call
+        full[self._act_idx_arr] = [m + h * v for m, h, v in zip(
+            self._mid_list, self._half_list, act, strict=True)]
         if throttle is not None:
-            full[ENGINE_INDEX] = throttle
+            full[_ENGINE_IDX_ARR] = throttle
         self.plant.set_commands(faults.apply(t, full))
