@@ -11,6 +11,7 @@ condition, effector travel), which the record's provenance carries.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -99,7 +100,7 @@ class ControllerTally:
         if kind != "none":
             self.fallbacks[kind] = self.fallbacks.get(kind, 0) + 1
         r = float(getattr(d, "moment_residual", 0.0))
-        if np.isfinite(r):
+        if math.isfinite(r):  # a Python float: math, not a numpy call, on every step
             self.shortfall_max = max(self.shortfall_max, r)
             self.shortfall_sum += r
 
@@ -147,15 +148,17 @@ def fly_episode(job: EvaluationJob, keep_trajectory: bool = True) -> EpisodeReco
             policy.reset()
         state: Any = None
         episode_start = np.ones((1,), dtype=bool)
+        running = np.zeros((1,), dtype=bool)  # the episode_start of every later step
         terminated = truncated = False
         steps = 0
         tally = ControllerTally()
+        predict, step, add = policy.predict, env.step, tally.add
         while not (terminated or truncated):
-            action, state = policy.predict(obs, state=state, episode_start=episode_start,
-                                           deterministic=True)
-            tally.add(policy)
-            episode_start = np.zeros((1,), dtype=bool)
-            obs, _, terminated, truncated, _ = env.step(action)
+            action, state = predict(obs, state=state, episode_start=episode_start,
+                                    deterministic=True)
+            add(policy)
+            episode_start = running
+            obs, _, terminated, truncated, _ = step(action)
             steps += 1
         wall = time.perf_counter() - wall0
         sanitised = getattr(policy, "sanitised", None)
