@@ -77,7 +77,6 @@ class Observer:
         self._wrap_idx = [i for i, c in enumerate(tracked) if c in ("phi", "psi")]
         self._state = self._tmp[:_N_STATE]
         self._fdi_out = self._tmp[h:]
-        self._noise = np.zeros(_N_STATE)
         self._noise_std: np.ndarray | None = None
         self._bias: np.ndarray | None = None
 
@@ -126,7 +125,7 @@ class Observer:
         wrapped to [-pi, pi))."""
         m = self._state  # the state channels of ``head`` (the work vector's first block)
         m += self._bias
-        noise = rng.standard_normal(_N_STATE, out=self._noise)  # the same draws, no allocation
+        noise = rng.standard_normal(_N_STATE)  # (out= is slower: it checks the buffer)
         noise *= self._noise_std
         m += noise
         err = [r - x for r, x in zip(ref_values, m[self._tracked_arr].tolist(), strict=True)]
