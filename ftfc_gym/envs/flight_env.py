@@ -22,7 +22,6 @@ when a termination condition fires or the simulation becomes non-finite.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -49,11 +48,10 @@ from ftfc_gym.envs.keywords import (
     check_timing,
     episode_scenario,
     make_overrides,
-    normalised_action,
 )
 from ftfc_gym.envs.layout import CONTROL_DT_S, TASKS, ObservationLayout
 from ftfc_gym.envs.observer import Observer
-from ftfc_gym.envs.plant_io import PlantIO
+from ftfc_gym.envs.plant_io import PlantIO, action_values
 from ftfc_gym.envs.plant_setup import start_episode
 from ftfc_gym.envs.recorder import TrajectoryRecorder
 from ftfc_gym.envs.references import References
@@ -62,8 +60,6 @@ from ftfc_gym.envs.scenarios import FDI_MODES, Scenario, ScenarioDistribution, g
 from ftfc_gym.envs.tasks import TASK_OBJECTS, Task, assessment_limits, get_task
 from ftfc_gym.envs.terminations import resolve_terminations
 from ftfc_gym.guidance import GuidanceConfig
-
-_FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 PLANT_DT = 0.005
 """Default JSBSim step, s (200 Hz; 4 substeps per 50 Hz control step), project default: the
@@ -307,16 +303,8 @@ class FlightControlEnv(gym.Env):
         if self._episode_done or self._scenario is None:
             raise RuntimeError("call reset() before step() (the episode has ended)"
                                if self._episode_done else "call reset() before step()")
-        # Python floats on the hot path: cheaper than numpy for a dozen scalars. The usual
-        # action (a float array of the right shape, finite, inside [-1, 1]) goes straight
-        # through; anything else is checked, clipped or refused by normalised_action.
-        if (action.__class__ is np.ndarray and action.dtype in _FLOAT_DTYPES
-                and action.shape == self._action_shape):
-            act = action.tolist()
-            if not (math.isfinite(sum(act)) and -1.0 <= min(act) and max(act) <= 1.0):
-                act = normalised_action(action, self._action_shape)
-        else:
-            act = normalised_action(action, self._action_shape)
+        # Python floats on the hot path: cheaper than numpy for a dozen scalars
+        act = action_values(action, self._action_shape)
         data, io = self._data, self._io
         data.prev_action_values, data.action_values = data.action_values, act
         io.command(act, self._k * self.control_dt, self._faults,
