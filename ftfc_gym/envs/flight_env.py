@@ -48,11 +48,10 @@ from ftfc_gym.envs.keywords import (
     check_timing,
     episode_scenario,
     make_overrides,
-    normalised_action,
 )
 from ftfc_gym.envs.layout import CONTROL_DT_S, TASKS, ObservationLayout
 from ftfc_gym.envs.observer import Observer
-from ftfc_gym.envs.plant_io import PlantIO
+from ftfc_gym.envs.plant_io import PlantIO, action_values
 from ftfc_gym.envs.plant_setup import start_episode
 from ftfc_gym.envs.recorder import TrajectoryRecorder
 from ftfc_gym.envs.references import References
@@ -305,7 +304,7 @@ class FlightControlEnv(gym.Env):
             raise RuntimeError("call reset() before step() (the episode has ended)"
                                if self._episode_done else "call reset() before step()")
         # Python floats on the hot path: cheaper than numpy for a dozen scalars
-        act = normalised_action(action, self._action_shape)
+        act = action_values(action, self._action_shape)
         data, io = self._data, self._io
         data.prev_action_values, data.action_values = data.action_values, act
         io.command(act, self._k * self.control_dt, self._faults,
@@ -356,8 +355,9 @@ class FlightControlEnv(gym.Env):
         d, refs = self._data, self._refs
         head = self.task_spec.head(d.state_values, refs.values, d.err_values, refs.targets,
                                    self._io.positions, d.action_values, d.trim_action_values)
-        self._recorder.row(self._k)[:] = head
-        return self._observer.publish(head, refs.values, self.np_random, fdi_report)
+        row = self._recorder.row(self._k)
+        row[:] = head  # one conversion of the Python floats; the observer copies the row
+        return self._observer.publish(row, refs.values, self.np_random, fdi_report)
 
     # ------------------------------------------------------------------------------ results
     def trajectory(self) -> Trajectory:
