@@ -1,8 +1,9 @@
 """The env step's fast paths give what the general paths give (issue 12's speed work).
 
 The observer computes the measured errors in Python floats and writes them in one assignment;
-the step lets the usual action skip ``normalised_action``; ``Plant.set_commands`` tests
-finiteness with a sum. Each is checked here against the plain computation it replaced.
+the step's ``normalised_action`` takes the usual float array through ``tolist``;
+``Plant.set_commands`` tests finiteness with a sum. Each is checked here against the plain
+computation it replaced.
 """
 
 from __future__ import annotations

@@ -48,10 +48,11 @@ from ftfc_gym.envs.keywords import (
     check_timing,
     episode_scenario,
     make_overrides,
+    normalised_action,
 )
 from ftfc_gym.envs.layout import CONTROL_DT_S, TASKS, ObservationLayout
 from ftfc_gym.envs.observer import Observer
-from ftfc_gym.envs.plant_io import PlantIO, action_values
+from ftfc_gym.envs.plant_io import PlantIO
 from ftfc_gym.envs.plant_setup import start_episode
 from ftfc_gym.envs.recorder import TrajectoryRecorder
 from ftfc_gym.envs.references import References
@@ -303,8 +304,7 @@ class FlightControlEnv(gym.Env):
         if self._episode_done or self._scenario is None:
             raise RuntimeError("call reset() before step() (the episode has ended)"
                                if self._episode_done else "call reset() before step()")
-        # Python floats on the hot path: cheaper than numpy for a dozen scalars
-        act = action_values(action, self._action_shape)
+        act = normalised_action(action, self._action_shape)  # Python floats: the hot path
         data, io = self._data, self._io
         data.prev_action_values, data.action_values = data.action_values, act
         io.command(act, self._k * self.control_dt, self._faults,

@@ -13,6 +13,8 @@ import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from ftfc_gym._config import choice
 from ftfc_gym.envs.disturbances import (
     TURBULENCE_PRESETS,
@@ -170,8 +172,6 @@ def normalised_action(action: Any, shape: tuple[int, ...]) -> list[float]:
     """``action`` clipped to [-1, 1] as a list of Python floats (the env's hot path: a float
     array of ``shape`` goes straight through ``tolist``); anything else is checked by
     :func:`check_action`; non-finite values raise."""
-    import numpy as np
-
     if action.__class__ is np.ndarray and action.shape == shape and action.dtype.char in "fd":
         values = action.tolist()
     else:
@@ -187,8 +187,6 @@ def normalised_action(action: Any, shape: tuple[int, ...]) -> list[float]:
 def check_action(action: Any, shape: tuple[int, ...]) -> list[float]:
     """``action`` as a list of Python floats, refusing anything but real numbers of
     ``shape`` (complex, strings, objects, booleans)."""
-    import numpy as np
-
     try:
         a = np.asarray(action)
     except (TypeError, ValueError) as exc:

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
@@ -19,10 +18,9 @@ from ftfc_gym.aircraft.effectors import EFFECTORS, Effector
 from ftfc_gym.aircraft.geometry import FT
 from ftfc_gym.aircraft.plant import STATE_FIELDS, Plant
 from ftfc_gym.envs.fault_timeline import FaultTimeline
-from ftfc_gym.envs.keywords import normalised_action
 from ftfc_gym.envs.layout import STATE_CHANNELS
 
-__all__ = ["PlantIO", "action_values"]
+__all__ = ["PlantIO"]
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -43,23 +41,6 @@ assert len(_FLAP_IDX) == 2 and len(_GEAR_IDX) == 1
 _I_PSI, _I_NORTH, _I_EAST = (STATE_CHANNELS.index(c) for c in ("psi", "north", "east"))
 ENGINE_INDEX = [e.index for e in EFFECTORS if e.group == "engine"]
 _ENGINE_IDX_ARR = np.array(ENGINE_INDEX, dtype=np.intp)
-
-
-_FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
-
-
-def action_values(action: Any, shape: tuple[int, ...]) -> list[float]:
-    """The normalised action as Python floats, as
-    :func:`~ftfc_gym.envs.keywords.normalised_action` gives it: the usual action (a float32
-    or float64 array of ``shape``, finite, inside [-1, 1]) goes straight through ``tolist``
-    (the env's hot path); anything else is checked, clipped or refused by
-    ``normalised_action``."""
-    if action.__class__ is np.ndarray and action.dtype in _FLOAT_DTYPES \
-            and action.shape == shape:
-        act = action.tolist()
-        if math.isfinite(sum(act)) and -1.0 <= min(act) and max(act) <= 1.0:
-            return act
-    return normalised_action(action, shape)
 
 
 class PlantIO:
