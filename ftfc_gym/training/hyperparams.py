@@ -19,6 +19,7 @@ from typing import Any
 
 from ftfc_gym.controllers.rl_policy import ALGORITHMS, algorithm_class
 from ftfc_gym.envs.scaling import TransformConfig
+from ftfc_gym.training.hyperparam_checks import check_hyperparams
 
 __all__ = ["HYPERPARAMS_DIR", "WRAPPER_NAME", "TrainingSettings", "hyperparams_file",
            "load_settings"]
@@ -106,7 +107,8 @@ def load_settings(algorithm: str, env_id: str, backend: str = "sbx",
     Raises:
         ValueError: an unknown algorithm, an env ID the file has no entry for, or a key that is
             neither special nor a keyword of the algorithm class on ``backend`` (the valid
-            keys are named).
+            keys are named), or a value out of its range
+            (:func:`~ftfc_gym.training.hyperparam_checks.check_hyperparams`).
     """
     import yaml
 
@@ -136,6 +138,7 @@ def load_settings(algorithm: str, env_id: str, backend: str = "sbx",
     if unknown:
         raise ValueError(f"{where}: unknown {algorithm} ({backend}) hyperparameter(s) {unknown};"
                          f" valid keys: {sorted([*_SPECIAL, *valid])}")
+    check_hyperparams(kwargs, where, overridden=set(dict(overrides or {})))
     n_envs = entry.get("n_envs", 1)
     n_timesteps = entry.get("n_timesteps", 100_000)
     for name, value in (("n_envs", n_envs), ("n_timesteps", n_timesteps)):
