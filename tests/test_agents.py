@@ -117,7 +117,7 @@ def test_a_cards_command_pins_the_settings_the_agent_was_trained_with():
     # every shipped card's command parses and names the settings its agent was trained with
     for name in shipped_agents():
         card = json.loads((AGENTS_DIR / name / "card.json").read_text())
-        args = shlex.split(card["command"].splitlines()[-1])  # the last: what made the model
+        args = shlex.split(card["command"])
         trained = card["training"]["settings"]
         pins = [args[i + 1] for i, a in enumerate(args) if a == "--hyperparam"]
         got = load_settings(AGENTS[name].algorithm, AGENTS[name].env_id, AGENTS[name].backend,
@@ -125,40 +125,41 @@ def test_a_cards_command_pins_the_settings_the_agent_was_trained_with():
         assert got.transform == TransformConfig.from_dict(trained["transform"]), name
 
 
-def test_a_fine_tuning_recipe_trains_in_two_runs_and_its_card_names_both():
-    import dataclasses
-    import shlex
-
-    from ftfc_gym.controllers.agents import FineTuning
-    from ftfc_gym.training.agents import recipe_commands
-    from ftfc_gym.training.cards import _card_command
+def test_shipping_a_fine_tuned_run_is_refused_in_one_line_before_anything_is_copied(
+        tmp_path, monkeypatch, capsys):
+    """Cards of fine-tuned runs (``--init-from``) are not supported: the card's one command
+    from scratch would not train what the run trained, so shipping one is refused (it wrote a
+    wrong command once the recipe-level fine-tuning was removed)."""
+    import ftfc_gym.training.cards as cards
+    from ftfc_gym.training.agents import main
     from ftfc_gym.training.hyperparams import load_settings
 
-    recipe = dataclasses.replace(AGENTS["sac-rate-nominal"], timesteps=1000,
-                                 finetune=FineTuning(1500, {"learning_rate": 5e-5}))
-    assert recipe.total_timesteps == 1500
-    [first] = recipe_commands(recipe, "R", 800)
-    assert first[first.index("--timesteps") + 1] == "800"
-    assert first[first.index("--out") + 1] == "R/sac-rate-nominal"
-    first, second = recipe_commands(recipe, "R")
-    assert first[first.index("--timesteps") + 1] == "1000"
-    assert second[second.index("--timesteps") + 1] == "1500"
-    assert second[second.index("--out") + 1] == "R/sac-rate-nominal-finetune"
-    assert second[second.index("--init-from") + 1] == "R/sac-rate-nominal"
-    assert "learning_rate=5e-05" in second
-    assert len(recipe_commands(recipe, "R", 10**9)) == 2  # capped at the recipe's end
+    recipe = AGENTS["sac-rate-nominal"]
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best.zip").write_bytes(b"not read")
     settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
-    tuned = json.loads(json.dumps(settings))
-    tuned["kwargs"]["learning_rate"] = 5e-5
-    record = {"trained_timesteps": 1500, "settings": tuned, "init_from": "x",
+    record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
+              "scenario": recipe.scenario, "trained_timesteps": 1500, "settings": settings,
+              "init_from": str(tmp_path / "parent"),
               "init_record": {"trained_timesteps": 1000, "settings": settings}}
-    lines = _card_command(recipe, record).splitlines()
-    assert len(lines) == 2
-    one, two = (shlex.split(line) for line in lines)
-    assert one[one.index("--timesteps") + 1] == "1000" and "--init-from" not in one
-    assert two[two.index("--timesteps") + 1] == "1500"
-    assert two.count("learning_rate=5e-05") == 1  # the recipe's, not pinned a second time
-    assert two[-2:] == ["--init-from", "results/agents/sac-rate-nominal"]
+    (run / "train.json").write_text(json.dumps(record))
+    package = tmp_path / "package"
+    package.mkdir()
+    monkeypatch.setattr(cards, "AGENTS_DIR", package)  # the real package stays untouched
+    with pytest.raises(ValueError, match="fine-tuned run.*cards of fine-tuned runs are not "
+                                         "supported") as err:
+        cards.ship_agent(recipe.name, run)
+    assert str(run) in str(err.value) and "\n" not in str(err.value)
+    assert not any(package.iterdir()), "nothing may be copied before the refusal"
+    assert main(["ship", recipe.name, "--run", str(run)]) == 2
+    out = capsys.readouterr().err.strip().splitlines()
+    assert len(out) == 1 and "not supported" in out[0]
+    # the same record without init_from gives one command from scratch
+    del record["init_from"], record["init_record"]
+    cmd = cards._card_command(recipe, record, run)
+    assert "--init-from" not in cmd and "\n" not in cmd
+    assert "--timesteps 1500" in cmd
 
 
 def test_card_lists_segments_and_says_when_they_ran_different_code():

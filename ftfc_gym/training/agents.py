@@ -5,9 +5,7 @@
 agent in turn, the agent's own ``ftfc-gym train`` command (:func:`recipe_command`) up to that
 stage's step count (capped at the recipe's budget), in ``<root>/<name>``. Every call resumes from
 the run folder's checkpoint, so the agents advance together and a stopped queue loses at most one
-checkpoint interval; calling it again continues where it stopped. A recipe with a fine-tuning
-(:class:`~ftfc_gym.controllers.agents.FineTuning`) continues, for stages past its first run's
-budget, in ``<root>/<name>-finetune`` from that run's checkpoint (:func:`finetune_command`).
+checkpoint interval; calling it again continues where it stopped.
 """
 
 from __future__ import annotations
@@ -19,9 +17,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ftfc_gym.controllers.agents import AGENTS, FINETUNE_SUFFIX, AgentRecipe
+from ftfc_gym.controllers.agents import AGENTS, AgentRecipe
 
-__all__ = ["agents_table", "finetune_command", "recipe_command", "recipe_commands", "run_queue"]
+__all__ = ["agents_table", "recipe_command", "run_queue"]
 
 
 def recipe_command(recipe: AgentRecipe, out: str | Path, timesteps: int | None = None
@@ -38,39 +36,6 @@ def recipe_command(recipe: AgentRecipe, out: str | Path, timesteps: int | None =
     return cmd
 
 
-def finetune_command(recipe: AgentRecipe, out: str | Path, parent: str | Path,
-                     timesteps: int | None = None) -> list[str]:
-    """The ``ftfc-gym train`` command of ``recipe``'s fine-tuning from run folder ``parent``
-    into ``out``, up to ``timesteps`` (default: the fine-tuning's end).
-
-    Raises:
-        ValueError: the recipe has no fine-tuning.
-    """
-    import json
-
-    if recipe.finetune is None:
-        raise ValueError(f"agent {recipe.name!r} has no fine-tuning in its recipe")
-    cmd = recipe_command(recipe, out, recipe.finetune.timesteps if timesteps is None
-                         else timesteps)
-    for k, v in recipe.finetune.hyperparams.items():
-        cmd += ["--hyperparam", f"{k}={json.dumps(v)}"]
-    return [*cmd, "--init-from", str(parent)]
-
-
-def recipe_commands(recipe: AgentRecipe, root: str | Path, timesteps: int | None = None
-                    ) -> list[list[str]]:
-    """Every command that trains ``recipe`` under ``root`` up to ``timesteps`` (default: the
-    whole recipe), in order: the first run, then its fine-tuning when the steps reach it."""
-    steps = recipe.total_timesteps if timesteps is None else min(timesteps,
-                                                                 recipe.total_timesteps)
-    first = Path(root) / recipe.name
-    out = [recipe_command(recipe, first, min(steps, recipe.timesteps))]
-    if recipe.finetune is not None and steps > recipe.timesteps:
-        out.append(finetune_command(recipe, Path(root) / (recipe.name + FINETUNE_SUFFIX),
-                                    first, steps))
-    return out
-
-
 def run_queue(names: Sequence[str], stages: Sequence[int], root: str | Path,
               extra: Sequence[str] = ()) -> int:
     """Train ``names`` stage by stage (module docstring); the first non-zero exit status.
@@ -81,11 +46,12 @@ def run_queue(names: Sequence[str], stages: Sequence[int], root: str | Path,
     exe = [sys.executable, "-m", "ftfc_gym.cli"]  # this interpreter and this checkout
     for stage in stages:
         for name in names:
-            for cmd in recipe_commands(AGENTS[name], root, int(stage)):
-                print(f"[queue] {shlex.join(cmd)}", flush=True)
-                rc = subprocess.call([*exe, *cmd[1:], *extra])
-                if rc:
-                    return rc
+            recipe = AGENTS[name]
+            cmd = recipe_command(recipe, Path(root) / name, min(int(stage), recipe.timesteps))
+            print(f"[queue] {shlex.join(cmd)}", flush=True)
+            rc = subprocess.call([*exe, *cmd[1:], *extra])
+            if rc:
+                return rc
     return 0
 
 

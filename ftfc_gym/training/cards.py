@@ -24,9 +24,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ftfc_gym.controllers.agents import AGENTS, AGENTS_DIR, FINETUNE_SUFFIX
+from ftfc_gym.controllers.agents import AGENTS, AGENTS_DIR
 from ftfc_gym.controllers.rl_policy import read_model_member
-from ftfc_gym.training.agents import finetune_command, recipe_command
+from ftfc_gym.training.agents import recipe_command
 from ftfc_gym.training.provenance import jsonable
 from ftfc_gym.training.train import compact_model_zip
 
@@ -121,8 +121,7 @@ def _reference_episode(policy: str, env_id: str, task: str, fdi_mode: str | None
             "nmae_mean": rec.episode["metrics"].get("nmae_mean")}
 
 
-def _plot_curve(curve: Sequence[Mapping[str, Any]], path: Path, title: str,
-                finetune_at: int | None = None) -> None:
+def _plot_curve(curve: Sequence[Mapping[str, Any]], path: Path, title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -140,10 +139,6 @@ def _plot_curve(curve: Sequence[Mapping[str, Any]], path: Path, title: str,
     ax2.plot(steps, surv, "s--", color="tab:red", label="survival rate")
     ax2.set_ylim(0, 1.05)
     ax2.set_ylabel("survival rate", color="tab:red")
-    if finetune_at is not None:
-        ax.axvline(finetune_at, color="0.4", ls=":", lw=1)
-        ax.text(finetune_at, 0.98, " fine-tuning", transform=ax.get_xaxis_transform(),
-                fontsize=7, va="top", color="0.3")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -162,8 +157,7 @@ def _segments_markdown(segments: Sequence[Mapping[str, Any]]) -> list[str]:
         codes.add(rev)
         shown = ("not recorded" if rev is None else
                  f"`{rev[:10]}`{' (uncommitted changes)' if code.get('dirty') else ''}")
-        label = f"{seg['segment']} (first run)" if seg.get("run") == "parent" else seg["segment"]
-        lines.append(f"| {label} | {int(seg['start_step']):,}-"
+        lines.append(f"| {seg['segment']} | {int(seg['start_step']):,}-"
                      f"{int(seg.get('end_step', seg['start_step'])):,} | "
                      f"{float(seg.get('wall_s', 0.0)) / 60:.0f} min | {shown} |")
     if len(codes) > 1:
@@ -257,23 +251,20 @@ def pinned_hyperparams(trained: Mapping[str, Any], recipe: Any) -> list[str]:
     return out
 
 
-def _card_command(recipe: Any, record: Mapping[str, Any]) -> str:
-    """The command(s), one per line, that train what ``record``'s run trained: the first run
-    and, for a fine-tuning, the fine-tuning from it (each with its settings pinned)."""
-    first = f"results/agents/{recipe.name}"
-    if not record.get("init_from"):
-        return shlex.join(recipe_command(recipe, first, record["trained_timesteps"])
-                          + pinned_hyperparams(record.get("settings") or {}, recipe))
-    parent = record["init_record"]
-    lines = [shlex.join(recipe_command(recipe, first, parent["trained_timesteps"])
-                        + pinned_hyperparams(parent.get("settings") or {}, recipe))]
-    own = set(recipe.finetune.hyperparams)
-    pinned = pinned_hyperparams(record.get("settings") or {}, recipe)
-    pairs = [pinned[i:i + 2] for i in range(0, len(pinned), 2)]
-    extra = [x for pair in pairs if pair[1].partition("=")[0] not in own for x in pair]
-    cmd = finetune_command(recipe, first + FINETUNE_SUFFIX, first, record["trained_timesteps"])
-    lines.append(shlex.join(cmd[:-2] + extra + cmd[-2:]))
-    return "\n".join(lines)
+def _card_command(recipe: Any, record: Mapping[str, Any], run: str | Path) -> str:
+    """The command that trains what ``record``'s run (folder ``run``) trained, its settings
+    pinned (:func:`pinned_hyperparams`).
+
+    Raises:
+        ValueError: the run is a fine-tuning (``--init-from``): one command from scratch does
+            not train it, and cards of fine-tuned runs are not supported.
+    """
+    if record.get("init_from"):
+        raise ValueError(f"{run}: a fine-tuned run (--init-from {record['init_from']}); cards "
+                         f"of fine-tuned runs are not supported")
+    return shlex.join(recipe_command(recipe, f"results/agents/{recipe.name}",
+                                     record["trained_timesteps"])
+                      + pinned_hyperparams(record.get("settings") or {}, recipe))
 
 
 def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS,
@@ -283,7 +274,8 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
 
     Raises:
         ValueError: unknown agent name, bad ``workers``, or a run folder without ``best.zip`` and
-            ``train.json``, or one trained with another recipe than the agent's.
+            ``train.json``, or one trained with another recipe than the agent's, or a
+            fine-tuned run (``--init-from``: not supported). Raised before anything is copied.
     """
     if name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; agents: {list(AGENTS)}")
@@ -302,10 +294,7 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         if record.get(key) != want:
             raise ValueError(f"{run}: trained with {key}={record.get(key)!r}, the recipe of "
                              f"{name!r} has {want!r}")
-    if bool(record.get("init_from")) != (recipe.finetune is not None):
-        kind = "a fine-tuning run" if record.get("init_from") else "a run without fine-tuning"
-        has = "none" if recipe.finetune is None else "one"
-        raise ValueError(f"{run}: {kind}, but the recipe of {name!r} has {has}")
+    command = _card_command(recipe, record, run)  # refuses a fine-tuned run, before copying
     member = read_model_member(best) or {}
     best_at = int((member.get("training") or {}).get("best_at_timesteps",
                                                      record["trained_timesteps"]))
@@ -314,16 +303,9 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     shutil.copy(best, folder / "model.zip")
     compact_model_zip(folder / "model.zip")  # a run folder's best.zip may predate compaction
     curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").exists() else []
-    finetune_at = None
-    if record.get("init_from"):  # the parent's curve first, up to where the fine-tuning began
-        finetune_at = int(record["init_record"]["trained_timesteps"])
-        parent_curve = Path(record["init_from"]) / "curve.json"
-        before = json.loads(parent_curve.read_text()) if parent_curve.is_file() else []
-        curve = [*({**c, "run": "parent"} for c in before if c["timesteps"] <= finetune_at),
-                 *curve]
     if curve:
         _plot_curve(curve, folder / "learning_curve.png",
-                    f"{name}: held-out episodes of {recipe.scenario}", finetune_at)
+                    f"{name}: held-out episodes of {recipe.scenario}")
     fdi = recipe.env_kwargs.get("fdi_mode")
     table = evaluate_agent_table(name, recipe.env_id, recipe.task, fdi, seeds, scenarios,
                                  workers)
@@ -332,13 +314,12 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         zt = evaluate_agent_table("zero", recipe.env_id, "rate", fdi, BAR_SEEDS, ["nominal"])
         zero = zt[0]["nmae_mean"]
     reference = _reference_episode(name, recipe.env_id, recipe.task, fdi)
-    command = _card_command(recipe, record)
     card = {
         "name": name, "description": recipe.description, "algorithm": recipe.algorithm,
         "backend": recipe.backend, "env_id": recipe.env_id, "scenario": recipe.scenario,
         "task": recipe.task, "env_kwargs": dict(recipe.env_kwargs),
         "sees_fdi": recipe.sees_fdi, "checkpoint_timesteps": best_at,
-        "command": command, "recipe_timesteps": recipe.total_timesteps, "training": record,
+        "command": command, "recipe_timesteps": recipe.timesteps, "training": record,
         "learning_curve": curve, "evaluation": table, "evaluation_seeds": list(seeds),
         "zero_nominal_nmae": zero,
         "quality_bars": _bars(name, recipe.task, table, zero), "reference_episode": reference,

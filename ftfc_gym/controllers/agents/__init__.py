@@ -15,31 +15,12 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-__all__ = ["AGENTS", "AGENTS_DIR", "FINETUNE_SUFFIX", "AgentRecipe", "FineTuning", "agent_path",
-           "shipped_agents"]
+__all__ = ["AGENTS", "AGENTS_DIR", "AgentRecipe", "agent_path", "shipped_agents"]
 
 AGENTS_DIR = Path(__file__).parent
 """The folder holding one sub-folder per shipped agent."""
 
-FINETUNE_SUFFIX = "-finetune"
-"""A recipe's fine-tuning runs in the folder ``<root>/<name>-finetune``, beside its first run."""
-
 _NOISY: Mapping[str, Any] = MappingProxyType({"sensor_noise": True, "turbulence": "light"})
-
-
-@dataclass(frozen=True)
-class FineTuning:
-    """A recipe's last stage: its run continued with other learning settings.
-
-    Attributes:
-        timesteps: env steps of the whole training at the end of the fine-tuning (more than
-            the recipe's ``timesteps``, where its first run stops).
-        hyperparams: the ``--hyperparam`` values that differ from the first run (only
-            :data:`ftfc_gym.training.train.FINETUNE_KEYS`, e.g. a lower ``learning_rate``).
-    """
-
-    timesteps: int
-    hyperparams: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -55,8 +36,6 @@ class AgentRecipe:
         timesteps: the training budget of the recipe, env steps.
         seed: the training seed.
         description: one line for ``ftfc-gym list``.
-        finetune: the fine-tuning that follows the first run (``None``: none); the agent
-            ships from the fine-tuning's run folder.
     """
 
     name: str
@@ -68,12 +47,6 @@ class AgentRecipe:
     timesteps: int = 1_000_000
     seed: int = 0
     description: str = ""
-    finetune: FineTuning | None = None
-
-    @property
-    def total_timesteps(self) -> int:
-        """Env steps of the whole training (the fine-tuning's end, when there is one)."""
-        return self.timesteps if self.finetune is None else self.finetune.timesteps
 
     @property
     def sees_fdi(self) -> bool:
