@@ -288,6 +288,28 @@ def test_fine_tuning_refuses_other_settings_and_unfinished_parents(tmp_path):
               hyperparams=TINY_OFF, **kw)
 
 
+def test_resuming_a_fine_tuning_does_not_check_its_parent_again(tmp_path):
+    """Regression: resuming a fine-tuning re-validated its parent, so once the parent had been
+    trained past the fine-tuning's --timesteps (or was gone) the resume was refused."""
+    parent, child = tmp_path / "parent", tmp_path / "child"
+    _train(parent, steps=80)
+    _train(child, steps=160, init_from=parent)
+    _train(parent, steps=240)  # the parent trains on, past the fine-tuning's 200 below
+    _train(child, steps=200, init_from=parent)
+    record = json.loads((child / "train.json").read_text())
+    assert [s["start_step"] for s in record["segments"]] == [0, 80, 160]
+    assert record["init_record"]["trained_timesteps"] == 80  # the parent as it was
+    import shutil
+
+    shutil.rmtree(parent)  # or is gone
+    _train(child, steps=240, init_from=parent)
+    assert json.loads((child / "train.json").read_text())["trained_timesteps"] == 240
+    # a fresh start does check it (before discarding the checkpoint)
+    with pytest.raises(ValueError, match="no run folder with a checkpoint"):
+        _train(child, steps=320, init_from=parent, fresh=True)
+    assert (child / "checkpoint" / "state.json").is_file()
+
+
 def test_hyperparameter_files_are_rl_zoo3_entries_for_every_id():
     import yaml
 

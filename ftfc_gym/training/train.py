@@ -240,7 +240,8 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
         ValueError: bad names or numbers (named, with the valid choices), or a checkpoint in
             ``out_dir`` trained with other settings (unless ``fresh``), or an ``init_from``
             run that is no finished run, was trained with other settings than those outside
-            :data:`FINETUNE_KEYS`, or has already reached ``timesteps``.
+            :data:`FINETUNE_KEYS`, or has already reached ``timesteps`` (checked when the
+            fine-tuning starts, not when it resumes from its own checkpoint).
     """
     from ftfc_gym.envs import ENV_IDS
     from ftfc_gym.envs.scenarios import SCENARIO_NAMES
@@ -279,14 +280,17 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
         "timesteps": total, "command": command, "versions": versions(),
         "machine": _machine(), "segments": [],
     }
+    state_file = ck / "state.json"
+    resume = state_file.exists() and not fresh
     parent = None
     if init_from is not None:
         record["init_from"] = str(init_from)
-        parent = _parent_run(Path(init_from), record, total)
+        # resuming the fine-tuning's own checkpoint: its record holds the parent's
+        # (init_record), and the parent may have trained on or gone since
+        if not resume:  # checked before --fresh discards anything
+            parent = _parent_run(Path(init_from), record, total)
     if fresh and ck.exists():
         shutil.rmtree(ck)
-    state_file = ck / "state.json"
-    resume = state_file.exists()
     if resume:
         state = json.loads(state_file.read_text())
         if _digest(_config_key(state["record"])) != _digest(_config_key(record)):
