@@ -15,6 +15,7 @@ from ftfc_gym.controllers.effector_limits import (
     NARROW_BOX_WIDTH,
     QP_BOX_MARGIN,
     step_box,
+    widen_narrow,
 )
 from ftfc_gym.controllers.pseudo_inverse import pseudo_inverse_allocate, redistribute
 from ftfc_gym.controllers.rate_reference import CommandFilter, RateIntegral
@@ -98,6 +99,16 @@ def _ref_step_box(lower, upper, rate_incr, rate_decr, u_prev, dt):
     return lo, hi, qlo, qhi, pinned
 
 
+def _ref_widen_narrow(lo, hi):
+    pinned = hi - lo <= 0.0
+    narrow = (hi - lo < NARROW_BOX_WIDTH) & ~pinned
+    if not narrow.any():
+        return lo, hi
+    mid = 0.5 * (lo + hi)
+    half = 0.5 * NARROW_BOX_WIDTH
+    return np.where(narrow, mid - half, lo), np.where(narrow, mid + half, hi)
+
+
 def _same(a, b) -> bool:
     a, b = np.asarray(a), np.asarray(b)
     return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
@@ -172,6 +183,28 @@ def test_step_box_matches_the_array_form_bit_for_bit():
         for got, want in zip((box.lower, box.upper, box.qp_lower, box.qp_upper, box.pinned),
                              ref, strict=True):
             assert _same(got, want)
+
+
+def test_widen_narrow_matches_the_array_form_bit_for_bit():
+    """widen_narrow runs row by row on the rule step_box and the MPC's rate rows use
+    (widen_narrow_row): the same values as the array form, pinned rows and NaN included."""
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        m = 11
+        lo = rng.uniform(-0.3, 0.3, m)
+        hi = lo + rng.choice([0.0, 1e-5, 1e-4, 1.49e-4, 1.5e-4, 0.01], m) \
+            * rng.uniform(0.5, 1.0, m)
+        if rng.random() < 0.2:
+            hi[rng.integers(m)] = lo[rng.integers(m)] - 1e-6  # an empty box: "pinned"
+        if rng.random() < 0.2:
+            (lo if rng.random() < 0.5 else hi)[rng.integers(m)] = np.nan
+        got, want = widen_narrow(lo, hi), _ref_widen_narrow(lo, hi)
+        for g, w in zip(got, want, strict=True):
+            assert _same(g, w)
+    # a row at the width stays, one just under it is widened about its middle
+    (a, b), = zip(*widen_narrow(np.array([0.0]), np.array([1e-4])), strict=True)
+    assert b - a == pytest.approx(NARROW_BOX_WIDTH) and 0.5 * (a + b) == pytest.approx(5e-5)
+    assert _same(widen_narrow(np.zeros(2), np.zeros(2))[1], np.zeros(2))  # pinned stay
 
 
 def test_aero_schedule_matches_the_direct_bilinear_form():

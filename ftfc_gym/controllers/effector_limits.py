@@ -23,6 +23,7 @@ __all__ = [
     "step_box",
     "travel_box",
     "widen_narrow",
+    "widen_narrow_row",
 ]
 
 NARROW_BOX_WIDTH = 1.5e-4
@@ -178,14 +179,21 @@ class StepBox:
     pinned: np.ndarray
 
 
-def _widen(lo: np.ndarray, hi: np.ndarray, pinned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    width = hi - lo
-    narrow = (width < NARROW_BOX_WIDTH) & ~pinned
-    if not narrow.any():
-        return lo, hi
-    mid = 0.5 * (lo + hi)
-    half = 0.5 * NARROW_BOX_WIDTH
-    return np.where(narrow, mid - half, lo), np.where(narrow, mid + half, hi)
+_HALF_NARROW = 0.5 * NARROW_BOX_WIDTH
+
+
+def widen_narrow_row(lo: float, hi: float, pinned: bool) -> tuple[float, float]:
+    """The narrow-box rule of :data:`NARROW_BOX_WIDTH` on one box row ``[lo, hi]`` (rad).
+
+    A row narrower than :data:`NARROW_BOX_WIDTH` and not ``pinned`` is widened symmetrically
+    about its middle to that width; any other row (a NaN width included) is returned as it is.
+    This is the one statement of the rule: :func:`widen_narrow`, :func:`step_box` and the MPC's
+    rate rows all call it, on Python floats (a dozen numpy calls on 11-element arrays cost
+    more than the loop)."""
+    if hi - lo < NARROW_BOX_WIDTH and not pinned:
+        mid = 0.5 * (lo + hi)
+        return mid - _HALF_NARROW, mid + _HALF_NARROW
+    return lo, hi
 
 
 def travel_box(
@@ -217,7 +225,6 @@ def step_box(
     # arithmetic): the same operations as the array form, with numpy's NaN propagation in
     # maximum / minimum, so every value is the same.
     lo_out, hi_out, qlo_out, qhi_out, pinned_out = [], [], [], [], []
-    half = 0.5 * NARROW_BOX_WIDTH
     for lt, ht, ri, rd, u in zip(np.asarray(lower, dtype=float).tolist(),
                                  np.asarray(upper, dtype=float).tolist(),
                                  np.asarray(rate_incr, dtype=float).tolist(),
@@ -234,10 +241,7 @@ def step_box(
         pinned = width <= 0.0
         quarter = 0.25 * width
         margin = QP_BOX_MARGIN if QP_BOX_MARGIN <= quarter else quarter  # NaN width: NaN
-        qlo, qhi = lo + margin, hi - margin
-        if qhi - qlo < NARROW_BOX_WIDTH and not pinned:  # widen_narrow
-            mid = 0.5 * (qlo + qhi)
-            qlo, qhi = mid - half, mid + half
+        qlo, qhi = widen_narrow_row(lo + margin, hi - margin, pinned)
         lo_out.append(lo)
         hi_out.append(hi)
         qlo_out.append(qlo)
@@ -254,5 +258,18 @@ def _clip(x: float, lo: float, hi: float) -> float:
 
 
 def widen_narrow(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Widen rows narrower than :data:`NARROW_BOX_WIDTH` that are not exactly pinned."""
-    return _widen(lo, hi, hi - lo <= 0.0)
+    """Widen rows narrower than :data:`NARROW_BOX_WIDTH` that are not exactly pinned
+    (``hi - lo <= 0``), row by row with :func:`widen_narrow_row`.
+
+    Args:
+        lo, hi: box bounds, rad, broadcastable to one shape (taken as float64).
+
+    Returns:
+        New float64 arrays of that shape.
+    """
+    lo_a, hi_a = np.broadcast_arrays(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
+    rows = [widen_narrow_row(a, b, b - a <= 0.0)
+            for a, b in zip(lo_a.ravel().tolist(), hi_a.ravel().tolist(), strict=True)]
+    out_lo = np.array([r[0] for r in rows], dtype=float).reshape(lo_a.shape)
+    out_hi = np.array([r[1] for r in rows], dtype=float).reshape(lo_a.shape)
+    return out_lo, out_hi

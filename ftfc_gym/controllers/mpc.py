@@ -39,7 +39,7 @@ from typing import Literal
 
 import numpy as np
 
-from .effector_limits import NARROW_BOX_WIDTH, StepBox, widen_narrow
+from .effector_limits import StepBox, widen_narrow, widen_narrow_row
 from .qp_solver import FixedPatternQP, OsqpSettings, QpResult, SparsePattern
 
 __all__ = ["MpcCost", "MpcSolution", "NdiMpcQP"]
@@ -244,23 +244,18 @@ class NdiMpcQP:
         """Load the rate rows' bounds ``widen_narrow(-rate_decr T, rate_incr T)`` (the same
         for every ``j >= 1``), writing only the columns whose bounds moved.
 
-        The bounds are computed on Python floats, element by element as ``widen_narrow``
-        does on arrays (the same IEEE operations, so the same values): the stabiliser's rate
-        limit is scheduled on airspeed and changes every sample, and a dozen numpy calls on
-        11-element arrays cost more than this loop."""
+        The bounds are computed on Python floats, row by row with ``widen_narrow_row`` (the
+        rule ``widen_narrow`` applies): the stabiliser's rate limit is scheduled on airspeed
+        and changes every sample, and a dozen numpy calls on 11-element arrays cost more than
+        this loop."""
         if self.horizon <= 1:
             return
         dt = self.dt
-        width_min = NARROW_BOX_WIDTH
-        half = 0.5 * NARROW_BOX_WIDTH
         los, his = [], []
         for inc, dec in zip(rate_incr.tolist(), rate_decr.tolist(), strict=True):
             lo = -dec * dt
             hi = inc * dt
-            width = hi - lo
-            if width < width_min and not width <= 0.0:  # narrow and not pinned: widen
-                mid = 0.5 * (lo + hi)
-                lo, hi = mid - half, mid + half
+            lo, hi = widen_narrow_row(lo, hi, hi - lo <= 0.0)
             los.append(lo)
             his.append(hi)
         row = self._rate_row
