@@ -348,6 +348,29 @@ def test_rate_model_conforms_and_freezes_all_but_the_rates(plant: Plant) -> None
                                                                                 0.02])[0]
 
 
+def test_rate_model_at_the_model_state_vector_is_the_mapping_form_bit_for_bit(plant: Plant
+                                                                            ) -> None:
+    """rate_model_at takes a controller's Measured.model_state (REQUIRED_STATES order) instead
+    of a mapping built at every sample; the frozen model is the same to the last bit."""
+    from ftfc_gym.controllers.observation import MODEL_STATES
+
+    assert MODEL_STATES == REQUIRED_STATES  # the order rate_model_at relies on
+    doublet(plant, plant.trim("FC6").positions)
+    model = OnboardModel.for_condition("FC6")
+    x, pos, thrust = plant.read_state(), plant.read_positions(), plant.engine_thrust()
+    states = np.array([x[STATE_INDEX[n]] if n in STATE_INDEX else 0.013
+                       for n in REQUIRED_STATES])
+    named = dict(zip(REQUIRED_STATES, states.tolist(), strict=True))
+    pqr = states[:3] + np.array([0.02, -0.01, 0.005])
+    for got in (model.rate_model_at(states, pos, thrust),
+                model.rate_model_at(states.tolist(), pos, thrust)):
+        for g, w in zip(got.evaluate(pqr), model.rate_model(named, pos, thrust).evaluate(pqr),
+                        strict=True):
+            assert g.tobytes() == w.tobytes()
+    with pytest.raises(ValueError, match="values of p, q, r.*got shape \\(9,\\)"):
+        model.rate_model_at(states[:9], pos, thrust)
+
+
 def test_subsets_flaps_and_engines(plant: Plant) -> None:
     plant.trim("FC2")
     x, pos, thrust = plant.read_state(), plant.read_positions(), plant.engine_thrust()

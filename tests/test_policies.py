@@ -17,6 +17,7 @@ from ftfc_gym.controllers.ndi_mpc_policy import NdiMpcPolicy, NdiMpcPolicyConfig
 from ftfc_gym.controllers.registry import list_policies, make_policy
 from ftfc_gym.envs.scenarios import Scenario
 from ftfc_gym.guidance import dally_van_kampen_2022
+from ftfc_gym.units import KT
 
 RATE = "ftfc_gym/B747-RateTracking-v0"
 DEG = math.pi / 180.0
@@ -289,4 +290,48 @@ def test_oracle_fdi_gives_the_onboard_model_the_separation_mass_and_damage():
     ctx = pol.controllers[0].ctx
     assert ctx.weight_lb % 100.0 == 0.0  # the rounded estimate
     assert ctx.report(ctx.reader.read(obs)).damage_dcl == 0.0
+    env.close()
+
+
+def test_model_context_limits_are_built_once_read_only_and_keep_their_values():
+    """ModelContext.limits is the hot path of every model-based policy: it builds limits only
+    when the report or the scheduled stabiliser rate moves, with the values of the table
+    (stabiliser at its scheduled rate), and hands out read-only arrays, so a caller cannot
+    change the cached limits that later samples (and the core's identity check) rely on."""
+    env = gym.make(RATE, scenario="nominal", duration_s=1.0)
+    pol = make_policy("ndi-mpc", env)
+    obs, _ = env.reset(seed=0)
+    pol.predict(obs)
+    ctx = pol.controllers[0].ctx
+    m = ctx.reader.read(obs)
+    report = ctx.report(m)
+    stab = [k for k, e in enumerate(ctx.plumbing.controlled_effectors)
+            if e.group == "stabiliser"]
+    assert stab
+    vcas = m.vcas
+    a = ctx.limits(report, vcas)
+    assert ctx.limits(report, vcas) is a  # nothing moved: the same object
+    for name in ("lower", "upper", "rate_incr", "rate_decr", "effectiveness", "available"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(a, name)[0] = 0.0
+    for name in ("rate_incr", "rate_decr"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(ctx.healthy_limits, name)[0] = 1.0
+    # the values the former copy-and-assign form gave
+    incr, decr = ctx.healthy_limits.rate_incr.copy(), ctx.healthy_limits.rate_decr.copy()
+    rate = stabiliser_rate_limit(vcas / KT)
+    incr[stab] = decr[stab] = rate
+    sel = [e.index for e in ctx.plumbing.controlled_effectors]
+    for got, want in ((a.rate_incr, incr), (a.rate_decr, decr), (a.lower, report.lower[sel]),
+                      (a.upper, np.maximum(report.upper[sel], report.lower[sel])),
+                      (a.effectiveness, np.ones(len(sel))), (a.available, report.available[sel])):
+        assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
+    # another stabiliser rate: new limits; the ones handed out before keep their values
+    before = a.rate_incr.tobytes()
+    b = ctx.limits(report, vcas + 5.0)
+    assert b is not a and b.rate_incr[stab[0]] != a.rate_incr[stab[0]]
+    assert a.rate_incr.tobytes() == before
+    assert b.lower is a.lower  # the travel is shared, not copied again
+    with pytest.raises(ValueError, match="read-only"):
+        b.rate_incr[0] = 0.0
     env.close()

@@ -334,12 +334,44 @@ class OnboardModel:
         return FrozenRateModel(self.effectors,
                                self._freeze(measured, positions_all, thrust_n, report))
 
+    def rate_model_at(self, states: Sequence[float] | np.ndarray, positions_all: np.ndarray,
+                      thrust_n: np.ndarray, report: FdiReport | None = None,
+                      ) -> FrozenRateModel:
+        """:meth:`rate_model` with the measured state given as the values of
+        :data:`REQUIRED_STATES`, in that order (SI), e.g. a controller's
+        ``Measured.model_state``: the same model as from the mapping of those names, without
+        building one at every sample.
+
+        Args:
+            states: (10,) p, q, r (rad/s), alpha, beta (rad), vtas (m/s), mach (-), qbar (Pa),
+                altitude (m), alphadot (rad/s).
+            positions_all, report: as :meth:`evaluate`.
+            thrust_n: measured thrust of engines 1-4, N (required: ``states`` has none).
+
+        Raises:
+            ValueError: ``states`` does not hold one value per :data:`REQUIRED_STATES`.
+        """
+        x = np.asarray(states, dtype=float)
+        if x.shape != (len(REQUIRED_STATES),):
+            raise ValueError(f"states must hold the {len(REQUIRED_STATES)} values of "
+                             f"{', '.join(REQUIRED_STATES)}, in that order; got shape "
+                             f"{x.shape}")
+        return FrozenRateModel(self.effectors, self._freeze_states(x.tolist(), positions_all,
+                                                                   thrust_n, report, None))
+
     # ----------------------------------------------------------------------------------------
     def _freeze(self, measured, positions_all, thrust_n, report) -> _Frozen:
+        return self._freeze_states(None, positions_all, thrust_n, report, measured)
+
+    def _freeze_states(self, st: list[float] | None, positions_all, thrust_n, report,
+                       measured) -> _Frozen:
+        """The frozen model at the decoded states ``st`` (``None``: decoded from ``measured``,
+        which also gives the thrust when ``thrust_n`` is ``None``)."""
         if report is not None:
             self.set_report(report)
         rd = self._rd
-        st = _states(measured)
+        if st is None:
+            st = _states(measured)
         if not st[5] > 0.0:
             raise ValueError(f"measured vtas={st[5]!r} m/s must be positive")
         pos = np.asarray(positions_all, dtype=float)

@@ -48,7 +48,7 @@ from .effector_limits import EffectorLimits
 from .fallback import Fallback
 from .ndi_mpc_config import NdiMpcConfig
 from .ndi_mpc_core import Diagnostics, NdiMpcCore
-from .observation import MODEL_STATES, Measured, ObservationReader, estimate_weight_lb, layout_of
+from .observation import Measured, ObservationReader, estimate_weight_lb, layout_of
 from .rate_loop_settings import (
     POLICY_ACCEL_LIMIT,
     check_rate_loop_settings,
@@ -408,15 +408,18 @@ class ModelContext:
         self.names = tuple(e.name for e in plumbing.controlled_effectors)
         self.model = OnboardModel(None, effectors=self.names)
         self._sel = np.array([e.index for e in plumbing.controlled_effectors])
-        self._stab = [k for k, e in enumerate(plumbing.controlled_effectors)
-                      if e.group == "stabiliser"]
+        self._stab = np.array([e.group == "stabiliser" for e in plumbing.controlled_effectors],
+                              dtype=bool)
+        self._has_stab = bool(self._stab.any())
         self._fixed_weight = weight_lb
         self.weight_lb: float = weight_lb if weight_lb is not None else 0.0
         self._nominal: dict[float, FdiReport] = {}
         self._limits_report: FdiReport | None = None  # the report and the stabiliser rate
         self._limits_rate: float | None = None  # (rad/s) the cached limits were built for
         self._limits: EffectorLimits | None = None
-        self.healthy_limits = EffectorLimits.from_effectors(plumbing.controlled_effectors)
+        self.healthy_limits = _read_only(
+            EffectorLimits.from_effectors(plumbing.controlled_effectors))
+        self._ones = _read_only_array(np.ones(len(self.names)))
 
     def start_episode(self, m: Measured) -> None:
         """Re-read the trim positions and (unless fixed) the gross weight: the reported mass
@@ -448,35 +451,53 @@ class ModelContext:
     def limits(self, report: FdiReport, vcas: float) -> EffectorLimits:
         """Limits of the controlled effectors: travel and availability from the report, rate
         limits from the table (the stabiliser's scheduled on calibrated airspeed ``vcas``, m/s).
-        The effectiveness is 1: the onboard model already applies the reported one."""
+        The effectiveness is 1: the onboard model already applies the reported one.
+
+        Built only when the report or the stabiliser's rate moves, else the last one is
+        returned: its arrays are read-only, so a caller cannot change the limits that later
+        samples (and the core's ``limits is last`` check) rely on."""
         stab_rate = stabiliser_rate_limit(vcas / KT)
-        rate_key = round(stab_rate, 7)
+        rate_key = round(stab_rate, 7) if self._has_stab else None
         cached = self._limits if report is self._limits_report else None
         if cached is not None and rate_key == self._limits_rate:
             return cached
-        incr = self.healthy_limits.rate_incr.copy()  # the table's rate limits, rad/s
-        decr = self.healthy_limits.rate_decr.copy()
-        for k in self._stab:
-            incr[k] = decr[k] = stab_rate
+        healthy = self.healthy_limits  # the table's rate limits, rad/s (read-only)
+        if self._has_stab:  # new arrays: the limits handed out before keep their values
+            incr = _read_only_array(np.where(self._stab, stab_rate, healthy.rate_incr))
+            decr = _read_only_array(np.where(self._stab, stab_rate, healthy.rate_decr))
+        else:
+            incr, decr = healthy.rate_incr, healthy.rate_decr
         if cached is not None:  # the same report: only the scheduled stabiliser rate moved
             self._limits = cached.with_rates(incr, decr)
         else:
             sel = self._sel
-            lower = report.lower[sel].copy()
+            lower = report.lower[sel]  # indexing with an array: new arrays, not the report's
             upper = np.maximum(report.upper[sel], lower)
-            self._limits = EffectorLimits(lower, upper, incr, decr, np.ones(sel.size),
-                                          report.available[sel])
+            self._limits = _read_only(EffectorLimits(lower, upper, incr, decr, self._ones,
+                                                     report.available[sel]))
         self._limits_report, self._limits_rate = report, rate_key
         return self._limits
 
     def rate_model(self, m: Measured, report: FdiReport) -> FrozenRateModel:
         """The onboard model at the measured state with p, q, r free."""
-        state = dict(zip(MODEL_STATES, m.model_state.tolist(), strict=True))
-        return self.model.rate_model(state, m.positions_all, m.thrust_n, report)
+        # m.model_state is in REQUIRED_STATES order (MODEL_STATES), so no mapping is built
+        return self.model.rate_model_at(m.model_state, m.positions_all, m.thrust_n, report)
 
     def u_measured(self, m: Measured) -> np.ndarray:
         """Measured positions of the controlled effectors, rad."""
         return m.action_positions[self.plumbing.controlled]
+
+
+def _read_only_array(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _read_only(limits: EffectorLimits) -> EffectorLimits:
+    """``limits`` with its arrays made read-only (they are shared between samples)."""
+    for name in ("lower", "upper", "rate_incr", "rate_decr", "effectiveness", "available"):
+        getattr(limits, name).flags.writeable = False
+    return limits
 
 
 class _NdiMpcController:
