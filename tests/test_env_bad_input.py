@@ -39,6 +39,8 @@ ID = "ftfc_gym/B747-RateTracking-v0"
     ({"reward": 3}, TypeError, "reward must be a list of terms or mappings, got 3"),
     ({"terminations": "none"}, TypeError, "terminations must be a list"),
     ({"turbulence": 3}, ValueError, "unknown turbulence 3; valid choices"),
+    ({"turbulance": "light"}, TypeError,  # misspelt: named, with the valid keywords
+     r"unknown gym.make keyword\(s\) \['turbulance'\]; valid keywords: \[.*'turbulence'"),
 ])
 def test_make_keywords_fail_naming_the_keyword(kwargs, error, match):
     with warnings.catch_warnings():

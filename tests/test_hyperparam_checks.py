@@ -1,6 +1,7 @@
-"""Out-of-range hyperparameter values are refused before a training starts (regression: a
-discount of 2, a negative learning rate and a batch of 0 trained silently, and a negative
-layer width failed inside JAX's shape code)."""
+"""Out-of-range hyperparameter values, and misspelt env keywords, are refused before a training
+starts (regression: a discount of 2, a negative learning rate and a batch of 0 trained
+silently, a negative layer width failed inside JAX's shape code, and a misspelt env keyword
+left an empty run folder behind Python's bare "unexpected keyword argument")."""
 
 from __future__ import annotations
 
@@ -68,4 +69,15 @@ def test_the_cli_refuses_it_with_exit_status_2_before_training(tmp_path, capsys)
     assert rc == 2
     assert "gamma must be a number in (0, 1], got 2" in err
     assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_a_misspelt_env_kwarg_is_refused_before_the_run_folder_is_made(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = cli(["train", "--algo", "sac", "--env-kwarg", 'turbulance="light"', "--timesteps",
+              "10", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "unknown gym.make keyword(s) ['turbulance']; valid keywords:" in err
+    assert "'turbulence'" in err and "Traceback" not in err
     assert not out.exists()

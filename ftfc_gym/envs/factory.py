@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,7 +18,24 @@ from ftfc_gym.envs.flight_env import FlightControlEnv
 from ftfc_gym.envs.scaling import TransformConfig
 from ftfc_gym.envs.wrappers import ScaledObservationAction
 
-__all__ = ["make_env"]
+__all__ = ["check_make_keywords", "make_env"]
+
+
+_ENV_KEYWORDS: tuple[str, ...] = tuple(
+    n for n in inspect.signature(FlightControlEnv.__init__).parameters if n != "self")
+
+
+def check_make_keywords(kwargs: Mapping[str, Any]) -> None:
+    """Refuse ``gym.make`` keywords the environment does not take (a misspelt keyword would
+    otherwise fail as Python's bare "unexpected keyword argument").
+
+    Raises:
+        TypeError: naming the unknown keywords and the valid ones.
+    """
+    unknown = sorted(set(kwargs) - {"scaled", *_ENV_KEYWORDS}, key=str)
+    if unknown:
+        raise TypeError(f"unknown gym.make keyword(s) {unknown}; valid keywords: "
+                        f"{['scaled', *_ENV_KEYWORDS]}")
 
 
 def make_env(scaled: bool | Mapping[str, Any] = False, **kwargs: Any) -> gym.Env:
@@ -26,8 +44,10 @@ def make_env(scaled: bool | Mapping[str, Any] = False, **kwargs: Any) -> gym.Env
     (``action_offset``, ``action_scale``, ``obs_clip``).
 
     Raises:
+        TypeError: a keyword the environment does not take (the valid ones are named).
         ValueError: ``scaled`` is neither a bool nor a mapping of those fields.
     """
+    check_make_keywords(kwargs)
     if isinstance(scaled, Mapping):
         config: TransformConfig | None = TransformConfig.from_dict(scaled)
     elif isinstance(scaled, bool | np.bool_):

@@ -242,8 +242,11 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
             run that is no finished run, was trained with other settings than those outside
             :data:`FINETUNE_KEYS`, or has already reached ``timesteps`` (checked when the
             fine-tuning starts, not when it resumes from its own checkpoint).
+        TypeError: an ``env_kwargs`` key the environment does not take (named, with the
+            valid keywords; checked before the run folder is made).
     """
     from ftfc_gym.envs import ENV_IDS
+    from ftfc_gym.envs.factory import check_make_keywords
     from ftfc_gym.envs.scenarios import SCENARIO_NAMES
 
     if algo not in ALGORITHMS:
@@ -267,6 +270,7 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
     kwargs = dict(env_kwargs or {})
     if scenario is not None:
         kwargs["scenario"] = scenario
+    check_make_keywords(kwargs)  # before the run folder is made
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r} is a file; give a folder for the run")
