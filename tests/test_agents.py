@@ -141,6 +141,7 @@ def test_shipping_a_fine_tuned_run_is_refused_in_one_line_before_anything_is_cop
     settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
     record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
               "scenario": recipe.scenario, "trained_timesteps": 1500, "settings": settings,
+              "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario},
               "init_from": str(tmp_path / "parent"),
               "init_record": {"trained_timesteps": 1000, "settings": settings}}
     (run / "train.json").write_text(json.dumps(record))
@@ -160,6 +161,40 @@ def test_shipping_a_fine_tuned_run_is_refused_in_one_line_before_anything_is_cop
     cmd = cards._card_command(recipe, record, run)
     assert "--init-from" not in cmd and "\n" not in cmd
     assert "--timesteps 1500" in cmd
+
+
+def test_shipping_a_run_trained_with_other_env_kwargs_is_refused(tmp_path, monkeypatch):
+    """Regression: ``ship`` compared algorithm, back end, env ID and scenario, not the env
+    keywords, so a run without the FDI report could ship as an agent that sees it."""
+    import ftfc_gym.training.cards as cards
+
+    recipe = AGENTS["sac-rate-faults"]
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best.zip").write_bytes(b"not read")
+    record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
+              "scenario": recipe.scenario, "trained_timesteps": 1500,
+              "env_kwargs": {**recipe.env_kwargs, "fdi_mode": "none",
+                             "scenario": recipe.scenario}}
+    (run / "train.json").write_text(json.dumps(record))
+    package = tmp_path / "package"
+    package.mkdir()
+    monkeypatch.setattr(cards, "AGENTS_DIR", package)
+    with pytest.raises(ValueError, match=r"trained with env kwargs .*'fdi_mode': 'none'.*the "
+                                         r"recipe of 'sac-rate-faults' has"):
+        cards.ship_agent(recipe.name, run)
+    assert not any(package.iterdir())
+
+
+def test_the_survival_bar_applies_to_every_fault_trained_rate_agent():
+    from ftfc_gym.training.cards import _bars
+
+    table = [{"scenario": "nominal", "nmae_mean": 0.02, "survived": 5, "episodes": 5},
+             {"scenario": "rudder-hardover", "nmae_mean": 0.1, "survived": 2, "episodes": 3}]
+    for name, recipe in AGENTS.items():
+        bars = [b["bar"] for b in _bars(recipe, table, 0.1)]
+        fault_trained = recipe.task == "rate" and recipe.scenario == "random-faults"
+        assert any(b.startswith("survives") for b in bars) == fault_trained, name
 
 
 def test_card_lists_segments_and_says_when_they_ran_different_code():

@@ -203,10 +203,14 @@ def _markdown(card: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _bars(name: str, task: str, table: Sequence[Mapping[str, Any]], zero_nominal: float | None
+def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float | None
           ) -> list[dict[str, Any]]:
+    """The issue's quality bars that apply to ``recipe``'s agent: tracking and beating trim
+    hold on ``nominal`` (rate task), and survival of the single faults (agents trained on a
+    fault distribution, ``random-faults``)."""
     by = {r["scenario"]: r for r in table}
     bars = []
+    task = recipe.task
     if task == "rate" and "nominal" in by and by["nominal"]["nmae_mean"] is not None:
         v = by["nominal"]["nmae_mean"]
         bars.append({"bar": "nMAE <= 3 % on nominal, mean over 5 seeds", "met": v <= _NMAE_BAR,
@@ -214,7 +218,7 @@ def _bars(name: str, task: str, table: Sequence[Mapping[str, Any]], zero_nominal
         if zero_nominal is not None:
             bars.append({"bar": "beats trim hold (zero) on nominal", "met": v < zero_nominal,
                          "measured": f"{100 * v:.2f} % vs zero {100 * zero_nominal:.2f} %"})
-    if name.startswith("sac-rate-faults") or name == "ppo-rate":
+    if task == "rate" and recipe.scenario == "random-faults":
         single = [r for r in table if r["scenario"] in SINGLE_FAULT_RATE_SCENARIOS]
         lost = [r["scenario"] for r in single if r["survived"] < r["episodes"]]
         bars.append({"bar": "survives every fixed single-fault rate scenario except "
@@ -294,6 +298,11 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         if record.get(key) != want:
             raise ValueError(f"{run}: trained with {key}={record.get(key)!r}, the recipe of "
                              f"{name!r} has {want!r}")
+    trained_env = {k: v for k, v in dict(record.get("env_kwargs") or {}).items()
+                   if k != "scenario"}
+    if jsonable(trained_env) != jsonable(dict(recipe.env_kwargs)):  # e.g. fdi_mode
+        raise ValueError(f"{run}: trained with env kwargs {jsonable(trained_env)}, the recipe "
+                         f"of {name!r} has {jsonable(dict(recipe.env_kwargs))}")
     command = _card_command(recipe, record, run)  # refuses a fine-tuned run, before copying
     member = read_model_member(best) or {}
     best_at = int((member.get("training") or {}).get("best_at_timesteps",
@@ -322,7 +331,7 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         "command": command, "recipe_timesteps": recipe.timesteps, "training": record,
         "learning_curve": curve, "evaluation": table, "evaluation_seeds": list(seeds),
         "zero_nominal_nmae": zero,
-        "quality_bars": _bars(name, recipe.task, table, zero), "reference_episode": reference,
+        "quality_bars": _bars(recipe, table, zero), "reference_episode": reference,
         "model_bytes": (folder / "model.zip").stat().st_size,
     }
     (folder / "card.json").write_text(json.dumps(jsonable(card), indent=1) + "\n")
