@@ -182,13 +182,23 @@ def test_a_run_checkpointed_before_a_new_transform_field_resumes(tmp_path):
     """Regression: a checkpoint whose record predates a TransformConfig field (action_mixing,
     action_expo, at their defaults) was refused as 'trained with other settings'."""
     out = tmp_path / "run"
-    _train(out, algo="ppo", backend="sb3", steps=64)  # the PPO file keeps both defaults
+    # the per-surface action of the earlier PPO file: both new fields at their defaults
+    per_surface = [{"ftfc_gym.envs.wrappers.ScaledObservationAction": {
+        "action_offset": "trim", "action_scale": 0.5, "obs_clip": 10.0}}]
+    hp = {**TINY_PPO, "env_wrapper": per_surface}
+
+    def run(steps):
+        train("ppo", RATE, backend="sb3", scenario="random-rate", env_kwargs=SHORT,
+              timesteps=steps, seed=1, out_dir=out, hyperparams=hp, eval_episodes=0,
+              verbose=False)
+
+    run(64)
     state_file = out / "checkpoint" / "state.json"
     state = json.loads(state_file.read_text())
     for key in ("action_mixing", "action_expo"):
         del state["record"]["settings"]["transform"][key]
     state_file.write_text(json.dumps(state))
-    _train(out, algo="ppo", backend="sb3", steps=128)
+    run(128)
     assert json.loads((out / "train.json").read_text())["trained_timesteps"] == 128
 
 

@@ -77,8 +77,12 @@ AGENTS: Mapping[str, AgentRecipe] = MappingProxyType({r.name: r for r in (
                 description="SAC (SBX) on the rate task without faults (what exposure to "
                             "faults buys), sees the FDI report"),
     AgentRecipe("ppo-rate", "ppo", "sb3", _RATE, "random-faults", dict(_NOISY),
-                timesteps=2_500_000,
+                timesteps=3_000_000,
                 description="PPO (SB3) on the rate task, random faults, sees the FDI report"),
+    AgentRecipe("ppo-rate-nofdi", "ppo", "sb3", _RATE, "random-faults",
+                {**_NOISY, "fdi_mode": "none"}, timesteps=2_500_000,
+                description="as ppo-rate, without the FDI report (passive fault tolerance "
+                            "only)"),
     AgentRecipe("sac-attitude", "sac", "sbx", _ATT, "random-faults-attitude", dict(_NOISY),
                 description="SAC (SBX) on the attitude task, random faults, sees the FDI "
                             "report"),

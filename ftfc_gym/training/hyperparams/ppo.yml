@@ -6,7 +6,10 @@
 # Every value is a project default, chosen for this benchmark (docs/rl-baselines.md); none is
 # tuned against a published result. env_wrapper is the public observation scaling and
 # trim-relative action (ftfc_gym.envs.wrappers.ScaledObservationAction); its keys are those of
-# ftfc_gym.envs.scaling.TransformConfig. At 50 Hz, gamma 0.99 looks about 2 s ahead (the rate
+# ftfc_gym.envs.scaling.TransformConfig: three outputs (roll, pitch, yaw) driving their
+# surfaces together, with a cubic "expo" (slope 0.25 about trim, full travel at full output),
+# as in the off-policy files (measured on the rate task against one output per surface at
+# half travel: docs/rl-baselines.md). At 50 Hz, gamma 0.99 looks about 2 s ahead (the rate
 # task's responses settle within about 2 s) and 0.995 about 4 s (attitude and manoeuvres).
 
 ftfc_gym/B747-RateTracking-v0:
@@ -16,7 +19,9 @@ ftfc_gym/B747-RateTracking-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.5
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   n_steps: 2048
@@ -35,7 +40,9 @@ ftfc_gym/B747-StabiliserRunaway-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.5
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   n_steps: 2048
@@ -54,7 +61,9 @@ ftfc_gym/B747-AttitudeTracking-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.5
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   n_steps: 2048
@@ -73,7 +82,9 @@ ftfc_gym/B747-Manoeuvre-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.5
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   n_steps: 2048
@@ -92,7 +103,9 @@ ftfc_gym/B747-ElAl1862-v0:
   env_wrapper:
     - ftfc_gym.envs.wrappers.ScaledObservationAction:
         action_offset: trim
-        action_scale: 0.5
+        action_scale: 1.0
+        action_expo: 0.75
+        action_mixing: axes
         obs_clip: 10.0
   learning_rate: !!float 3e-4
   n_steps: 2048
