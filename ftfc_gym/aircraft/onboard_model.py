@@ -356,22 +356,24 @@ class OnboardModel:
             raise ValueError(f"states must hold the {len(REQUIRED_STATES)} values of "
                              f"{', '.join(REQUIRED_STATES)}, in that order; got shape "
                              f"{x.shape}")
-        return FrozenRateModel(self.effectors, self._freeze_states(x.tolist(), positions_all,
-                                                                   thrust_n, report, None))
+        return FrozenRateModel(self.effectors,
+                               self._freeze_states(x.tolist(), positions_all, thrust_n, report))
 
     # ----------------------------------------------------------------------------------------
     def _freeze(self, measured, positions_all, thrust_n, report) -> _Frozen:
-        return self._freeze_states(None, positions_all, thrust_n, report, measured)
+        """:meth:`_freeze_states` with the states (and, without ``thrust_n``, the thrust)
+        decoded from ``measured``."""
+        if report is not None:
+            self.set_report(report)
+        st = _states(measured)
+        thrust = _thrust(measured) if thrust_n is None else thrust_n
+        return self._freeze_states(st, positions_all, thrust, None)
 
-    def _freeze_states(self, st: list[float] | None, positions_all, thrust_n, report,
-                       measured) -> _Frozen:
-        """The frozen model at the decoded states ``st`` (``None``: decoded from ``measured``,
-        which also gives the thrust when ``thrust_n`` is ``None``)."""
+    def _freeze_states(self, st: list[float], positions_all, thrust_n, report) -> _Frozen:
+        """The frozen model at the decoded states ``st`` (:data:`REQUIRED_STATES` order)."""
         if report is not None:
             self.set_report(report)
         rd = self._rd
-        if st is None:
-            st = _states(measured)
         if not st[5] > 0.0:
             raise ValueError(f"measured vtas={st[5]!r} m/s must be positive")
         pos = np.asarray(positions_all, dtype=float)
@@ -383,7 +385,7 @@ class OnboardModel:
             if np.isnan(pos).any():
                 bad = [EFFECTOR_NAMES[i] for i in np.flatnonzero(np.isnan(pos))]
                 raise ValueError(f"no measured or reported lock position for {bad}")
-        thrust = _thrust(measured) if thrust_n is None else np.asarray(thrust_n, dtype=float)
+        thrust = np.asarray(thrust_n, dtype=float)
         if thrust.shape != (_N_ENGINES,):
             raise ValueError(f"thrust_n must have shape ({_N_ENGINES},), got {thrust.shape}")
         fr = _freeze(self.aero, rd, self._sel, rd.column_on, st, pos, thrust)
