@@ -189,12 +189,78 @@ def test_shipping_a_run_trained_with_other_env_kwargs_is_refused(tmp_path, monke
 def test_the_survival_bar_applies_to_every_fault_trained_rate_agent():
     from ftfc_gym.training.cards import _bars
 
-    table = [{"scenario": "nominal", "nmae_mean": 0.02, "survived": 5, "episodes": 5},
-             {"scenario": "rudder-hardover", "nmae_mean": 0.1, "survived": 2, "episodes": 3}]
+    table = [{"scenario": "nominal", "nmae_mean": 0.02, "survived": 5, "held": 5,
+              "episodes": 5},
+             {"scenario": "rudder-hardover", "nmae_mean": 0.1, "survived": 2, "held": 2,
+              "episodes": 3}]
     for name, recipe in AGENTS.items():
         bars = [b["bar"] for b in _bars(recipe, table, 0.1)]
         fault_trained = recipe.task == "rate" and recipe.scenario == "random-faults"
         assert any(b.startswith("survives") for b in bars) == fault_trained, name
+
+
+def _episode(terminated: bool, **passed: bool) -> dict:
+    return {"terminated": terminated,
+            "criteria": [{"name": n, "passed": ok} for n, ok in passed.items()]}
+
+
+def test_an_episode_holds_only_without_termination_and_inside_the_envelope():
+    from ftfc_gym.training.cards import envelope_criteria, kept_envelope
+
+    env = envelope_criteria()
+    assert {"bank_max", "pitch_max", "nz_max", "alpha_max"} <= env
+    assert "tracking_nmae" not in env and "survived" not in env
+    assert kept_envelope(_episode(False, bank_max=True, tracking_nmae=False), env)
+    # regression: ppo-rate-nofdi "survived" rudder-hardover at 63 deg bank and rolling
+    assert not kept_envelope(_episode(False, bank_max=False, tracking_nmae=True), env)
+    assert not kept_envelope(_episode(True, bank_max=True), env)
+
+
+def test_the_survival_bar_is_missed_by_an_agent_that_survives_in_an_upset():
+    from ftfc_gym.training.cards import _bars
+
+    rows = [{"scenario": "nominal", "nmae_mean": 0.02, "survived": 5, "held": 5,
+             "episodes": 5},
+            {"scenario": "rudder-hardover", "nmae_mean": 0.26, "survived": 3, "held": 0,
+             "episodes": 3},
+            {"scenario": "hydraulic-loss", "nmae_mean": 0.05, "survived": 2, "held": 2,
+             "episodes": 3}]
+    bar = next(b for b in _bars(AGENTS["ppo-rate-nofdi"], rows, 0.1)
+               if b["bar"].startswith("survives"))
+    assert not bar["met"]
+    assert bar["measured"] == ("departed in ['hydraulic-loss']; left the flight envelope in "
+                               "['rudder-hardover']")
+    held = [{**r, "survived": r["episodes"], "held": r["episodes"]} for r in rows]
+    bar = next(b for b in _bars(AGENTS["ppo-rate-nofdi"], held, 0.1)
+               if b["bar"].startswith("survives"))
+    assert bar["met"] and bar["measured"] == "all held"
+
+
+def test_refresh_rewrites_the_evaluation_and_keeps_the_training(tmp_path, monkeypatch):
+    import shutil
+
+    from ftfc_gym.training import cards
+
+    name = "ppo-rate-nofdi"
+    shutil.copytree(AGENTS_DIR / name, tmp_path / name)
+    before = _card(name)
+    new = {"evaluation": [{"scenario": "nominal", "episodes": 5, "passed": 4, "survived": 5,
+                           "held": 5, "nmae_mean": 0.02, "nmae_worst": 0.03}],
+           "evaluation_seeds": [0, 1, 2], "zero_nominal_nmae": 0.1, "quality_bars": [],
+           "reference_episode": before["reference_episode"]}
+    calls = []
+    monkeypatch.setattr(cards, "AGENTS_DIR", tmp_path)
+    monkeypatch.setattr(cards, "_evaluation",
+                        lambda n, seeds, sc, workers: calls.append((n, seeds)) or new)
+    cards.refresh_card(name, workers=1)
+    after = json.loads((tmp_path / name / "card.json").read_text())
+    assert calls == [(name, tuple(before["evaluation_seeds"]))]
+    assert after["evaluation"] == new["evaluation"]
+    assert after["training"] == before["training"] and after["command"] == before["command"]
+    md = (tmp_path / name / "card.md").read_text()
+    assert "| scenario | passed | survived | held |" in md and "| nominal | 4/5 | 5/5 | 5/5 |" in md
+    with pytest.raises(ValueError, match="no shipped agent 'nosuch'"):
+        cards.refresh_card("nosuch")
 
 
 def test_card_lists_segments_and_says_when_they_ran_different_code():
@@ -228,7 +294,9 @@ def test_card_table_is_the_same_with_two_workers():
                                   ["ship", "ppo-rate", "--run", "x", "--workers", "0"],
                                   ["train", "--agents", "nosuch", "--stages", "100"],
                                   ["train", "--agents", "ppo-rate", "--stages", "abc"],
-                                  ["train", "--agents", "ppo-rate", "--stages", ","]])
+                                  ["train", "--agents", "ppo-rate", "--stages", ","],
+                                  ["refresh", "nosuch"], ["refresh", ","],
+                                  ["refresh", "ppo-rate", "--workers", "0"]])
 def test_agents_cli_bad_input_is_one_line_and_status_2(argv, capsys):
     # regression: these raised a traceback
     from ftfc_gym.training.agents import main

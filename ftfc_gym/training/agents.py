@@ -57,13 +57,15 @@ def run_queue(names: Sequence[str], stages: Sequence[int], root: str | Path,
 
 def agents_table() -> str:
     """Markdown table of the shipped agents from their cards: algorithm, training, nominal
-    nMAE against the bar and trim hold, survival of the fixed scenarios, quality bars."""
+    nMAE against the bar and trim hold, survival of the fixed scenarios (and how many of
+    those episodes stayed inside the flight envelope: held), quality bars."""
     import json
 
     from ftfc_gym.controllers.agents import AGENTS_DIR, shipped_agents
 
     lines = ["| agent | algorithm | trained steps | sees FDI | reference scenario nMAE | "
-             "trim hold | fixed scenarios survived | bars |", "|---|---|---|---|---|---|---|---|"]
+             "trim hold | fixed scenarios survived (held) | bars |",
+             "|---|---|---|---|---|---|---|---|"]
     for name in shipped_agents():
         card = json.loads((AGENTS_DIR / name / "card.json").read_text())
         ev = card["evaluation"]
@@ -73,14 +75,15 @@ def agents_table() -> str:
             f"{100 * ref['nmae_mean']:.1f} % ({ref['scenario']}, {ref['episodes']} seeds)"
         zero = card.get("zero_nominal_nmae")
         surv = sum(r["survived"] for r in ev)
+        held = sum(r["held"] for r in ev)
         total = sum(r["episodes"] for r in ev)
         bars = ", ".join(("met" if b["met"] else "missed") for b in card["quality_bars"]) or "-"
         lines.append(f"| [{name}](../ftfc_gym/controllers/agents/{name}/card.md) | "
                      f"{card['algorithm']} ({card['backend']}) | "
                      f"{card['training']['trained_timesteps']:,} | "
                      f"{'yes' if card['sees_fdi'] else 'no'} | {nmae} | "
-                     f"{'-' if zero is None else f'{100 * zero:.1f} %'} | {surv}/{total} | "
-                     f"{bars} |")
+                     f"{'-' if zero is None else f'{100 * zero:.1f} %'} | "
+                     f"{surv}/{total} ({held}) | {bars} |")
     return "\n".join(lines) + "\n"
 
 
@@ -99,10 +102,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     sh.add_argument("--run", required=True)
     sh.add_argument("--workers", type=int, default=1,
                     help="episodes of the card's evaluation flown at once (default 1)")
+    rf = sub.add_parser("refresh", help="fly shipped agents again and rewrite their cards' "
+                        "evaluation (the model and training record stay)")
+    rf.add_argument("names", help="comma-separated shipped agent names")
+    rf.add_argument("--workers", type=int, default=1,
+                    help="episodes of the card's evaluation flown at once (default 1)")
     args = p.parse_args(argv)
     try:
         if args.command == "table":
             print(agents_table(), end="")
+            return 0
+        if args.command == "refresh":
+            from ftfc_gym.training.cards import refresh_card
+
+            names = [n for n in args.names.split(",") if n]
+            if not names:
+                raise ValueError(f"refresh names no agent: {args.names!r}")
+            from ftfc_gym.controllers.agents import shipped_agents
+
+            for n in names:  # every name checked before the first card is rewritten
+                if n not in shipped_agents():
+                    raise ValueError(f"no shipped agent {n!r}; shipped: "
+                                     f"{list(shipped_agents())}")
+            for n in names:
+                print(refresh_card(n, workers=args.workers))
             return 0
         if args.command == "ship":
             from ftfc_gym.training.cards import ship_agent

@@ -30,8 +30,8 @@ from ftfc_gym.training.agents import recipe_command
 from ftfc_gym.training.provenance import jsonable
 from ftfc_gym.training.train import compact_model_zip
 
-__all__ = ["EVAL_ENV_KWARGS", "EVAL_SEEDS", "REFERENCE_SCENARIO", "evaluate_agent_table",
-           "ship_agent"]
+__all__ = ["EVAL_ENV_KWARGS", "EVAL_SEEDS", "REFERENCE_SCENARIO", "envelope_criteria",
+           "evaluate_agent_table", "kept_envelope", "refresh_card", "ship_agent"]
 
 #: ``gym.make`` keywords of the card's evaluation (the campaigns' noisy defaults).
 EVAL_ENV_KWARGS: Mapping[str, Any] = {"sensor_noise": True, "turbulence": "light"}
@@ -69,11 +69,35 @@ def _fixed_scenarios(task: str, policy: str, fdi_mode: str | None) -> list[str]:
     return out
 
 
+def envelope_criteria() -> frozenset[str]:
+    """Names of the shipped assessment criteria of category ``envelope`` (load factor, angle
+    of attack, airspeed, Mach, bank, pitch, ground contact)."""
+    from ftfc_gym.assessment.criteria import load_criteria
+
+    return frozenset(c.name for c in load_criteria() if c.category == "envelope")
+
+
+def kept_envelope(episode: Mapping[str, Any], envelope: frozenset[str]) -> bool:
+    """True if ``episode`` (an episode record) ended without a termination and passed every
+    criterion of ``envelope`` that it was assessed on.
+
+    The env terminates only past a departed-aircraft envelope (90 deg bank, for one); an
+    aircraft that reaches the episode's end at 60 deg bank and rolling has survived it, but it
+    is in an upset (the assessment's ``bank_max``, 45 deg), so it has not held the fault.
+    """
+    if episode.get("terminated"):
+        return False
+    return all(bool(c.get("passed")) for c in episode.get("criteria") or ()
+               if c.get("name") in envelope)
+
+
 def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | None,
                          seeds: Sequence[int] = EVAL_SEEDS, scenarios: Sequence[str] | None = None,
                          workers: int = 1) -> list[dict[str, Any]]:
     """One row per fixed scenario of ``task``: ``policy`` flown with the runner, ``seeds``,
-    :data:`EVAL_ENV_KWARGS` (and ``fdi_mode``); mean and worst nMAE, pass and survival counts.
+    :data:`EVAL_ENV_KWARGS` (and ``fdi_mode``); mean and worst nMAE, and the counts of
+    episodes passed, survived (no termination) and held (survived inside the flight envelope,
+    :func:`kept_envelope`).
     ``workers`` episodes fly at once (:func:`~ftfc_gym.evaluation.runner.run_jobs`; the
     records do not depend on it)."""
     from ftfc_gym.evaluation.records import EvaluationJob
@@ -89,9 +113,10 @@ def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | No
                           env_kwargs=kwargs)
             for sc, run_seeds in plan for seed in run_seeds]
     records = iter(run_jobs(jobs, workers=workers, progress=False))
+    envelope = envelope_criteria()
     rows = []
     for sc, run_seeds in plan:
-        nmaes, passed, survived = [], 0, 0
+        nmaes, passed, survived, held = [], 0, 0, 0
         for _ in run_seeds:
             ep = next(records).episode
             value = (ep.get("metrics") or {}).get("nmae_mean")
@@ -99,8 +124,9 @@ def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | No
                 nmaes.append(float(value))
             passed += bool(ep.get("passed"))
             survived += not bool(ep.get("terminated"))
+            held += kept_envelope(ep, envelope)
         rows.append({"scenario": sc, "episodes": len(run_seeds), "passed": passed,
-                     "survived": survived,
+                     "survived": survived, "held": held,
                      "nmae_mean": sum(nmaes) / len(nmaes) if nmaes else None,
                      "nmae_worst": max(nmaes) if nmaes else None})
     return rows
@@ -187,13 +213,15 @@ def _markdown(card: Mapping[str, Any]) -> str:
              f"## Evaluation (runner and criteria of `ftfc-gym compare`, seeds "
              f"{', '.join(str(s) for s in card['evaluation_seeds'])} (the reference scenario "
              f"{', '.join(str(s) for s in BAR_SEEDS)}), sensor noise and light turbulence)", "",
-             "| scenario | passed | survived | nMAE mean | nMAE worst |",
-             "|---|---|---|---|---|"]
+             "(held: survived inside the flight envelope, every envelope criterion passed)",
+             "", "| scenario | passed | survived | held | nMAE mean | nMAE worst |",
+             "|---|---|---|---|---|---|"]
     for r in card["evaluation"]:
         mean = "-" if r["nmae_mean"] is None else f"{100 * r['nmae_mean']:.2f} %"
         worst = "-" if r["nmae_worst"] is None else f"{100 * r['nmae_worst']:.2f} %"
         lines.append(f"| {r['scenario']} | {r['passed']}/{r['episodes']} | "
-                     f"{r['survived']}/{r['episodes']} | {mean} | {worst} |")
+                     f"{r['survived']}/{r['episodes']} | {r['held']}/{r['episodes']} | "
+                     f"{mean} | {worst} |")
     lines += ["", "## Quality bars", ""]
     for b in card["quality_bars"]:
         lines.append(f"- {'met' if b['met'] else '**missed**'}: {b['bar']} ({b['measured']})")
@@ -221,9 +249,14 @@ def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float |
     if task == "rate" and recipe.scenario == "random-faults":
         single = [r for r in table if r["scenario"] in SINGLE_FAULT_RATE_SCENARIOS]
         lost = [r["scenario"] for r in single if r["survived"] < r["episodes"]]
+        upset = [r["scenario"] for r in single
+                 if r["held"] < r["episodes"] and r["scenario"] not in lost]
+        measured = "; ".join([*([f"departed in {lost}"] if lost else []),
+                              *([f"left the flight envelope in {upset}"] if upset else [])])
         bars.append({"bar": "survives every fixed single-fault rate scenario except "
-                            "rudder-hardover-both", "met": not lost,
-                     "measured": "all survived" if not lost else f"departed in {lost}"})
+                            "rudder-hardover-both, inside the flight envelope (no "
+                            "termination, every envelope criterion passed)",
+                     "met": not lost and not upset, "measured": measured or "all held"})
     return bars
 
 
@@ -315,6 +348,26 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     if curve:
         _plot_curve(curve, folder / "learning_curve.png",
                     f"{name}: held-out episodes of {recipe.scenario}")
+    card = {
+        "name": name, "description": recipe.description, "algorithm": recipe.algorithm,
+        "backend": recipe.backend, "env_id": recipe.env_id, "scenario": recipe.scenario,
+        "task": recipe.task, "env_kwargs": dict(recipe.env_kwargs),
+        "sees_fdi": recipe.sees_fdi, "checkpoint_timesteps": best_at,
+        "command": command, "recipe_timesteps": recipe.timesteps, "training": record,
+        "learning_curve": curve,
+        **_evaluation(name, seeds, scenarios, workers),
+        "model_bytes": (folder / "model.zip").stat().st_size,
+    }
+    _write_card(folder, card)
+    return folder
+
+
+def _evaluation(name: str, seeds: Sequence[int], scenarios: Sequence[str] | None,
+                workers: int) -> dict[str, Any]:
+    """The card entries that come from flying the packaged agent ``name``: its evaluation
+    table, trim hold's score on ``nominal`` (rate task), the quality bars and the reference
+    episode."""
+    recipe = AGENTS[name]
     fdi = recipe.env_kwargs.get("fdi_mode")
     table = evaluate_agent_table(name, recipe.env_id, recipe.task, fdi, seeds, scenarios,
                                  workers)
@@ -322,18 +375,34 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     if recipe.task == "rate":
         zt = evaluate_agent_table("zero", recipe.env_id, "rate", fdi, BAR_SEEDS, ["nominal"])
         zero = zt[0]["nmae_mean"]
-    reference = _reference_episode(name, recipe.env_id, recipe.task, fdi)
-    card = {
-        "name": name, "description": recipe.description, "algorithm": recipe.algorithm,
-        "backend": recipe.backend, "env_id": recipe.env_id, "scenario": recipe.scenario,
-        "task": recipe.task, "env_kwargs": dict(recipe.env_kwargs),
-        "sees_fdi": recipe.sees_fdi, "checkpoint_timesteps": best_at,
-        "command": command, "recipe_timesteps": recipe.timesteps, "training": record,
-        "learning_curve": curve, "evaluation": table, "evaluation_seeds": list(seeds),
-        "zero_nominal_nmae": zero,
-        "quality_bars": _bars(recipe, table, zero), "reference_episode": reference,
-        "model_bytes": (folder / "model.zip").stat().st_size,
-    }
+    return {"evaluation": table, "evaluation_seeds": list(seeds), "zero_nominal_nmae": zero,
+            "quality_bars": _bars(recipe, table, zero),
+            "reference_episode": _reference_episode(name, recipe.env_id, recipe.task, fdi)}
+
+
+def _write_card(folder: Path, card: Mapping[str, Any]) -> None:
     (folder / "card.json").write_text(json.dumps(jsonable(card), indent=1) + "\n")
     (folder / "card.md").write_text(_markdown(card))
+
+
+def refresh_card(name: str, workers: int = 1) -> Path:
+    """Fly the shipped agent ``name`` again and rewrite its card's evaluation table, trim
+    hold's score, quality bars and reference episode (after the criteria, the scenarios or the
+    card's table changed); the model, the training record and the learning curve stay.
+    Needs no run folder, so it works on any checkout.
+
+    Raises:
+        ValueError: ``name`` is no shipped agent, or bad ``workers``.
+    """
+    from ftfc_gym.controllers.agents import shipped_agents
+
+    if name not in shipped_agents():
+        raise ValueError(f"no shipped agent {name!r}; shipped: {list(shipped_agents())}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    folder = AGENTS_DIR / name
+    card = json.loads((folder / "card.json").read_text())
+    seeds = tuple(int(s) for s in card.get("evaluation_seeds", EVAL_SEEDS))
+    card.update(_evaluation(name, seeds, None, workers))
+    _write_card(folder, card)
     return folder
