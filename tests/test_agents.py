@@ -199,21 +199,26 @@ def test_the_survival_bar_applies_to_every_fault_trained_rate_agent():
         assert any(b.startswith("survives") for b in bars) == fault_trained, name
 
 
-def _episode(terminated: bool, **passed: bool) -> dict:
-    return {"terminated": terminated,
-            "criteria": [{"name": n, "passed": ok} for n, ok in passed.items()]}
+def _report(**passed: bool):
+    from ftfc_gym.assessment.criteria import load_criteria
+    from ftfc_gym.assessment.report import CriterionResult, Report
+
+    category = {c.name: c.category for c in load_criteria()}
+    return Report("rate", {}, tuple(CriterionResult(n, 0.0, 0.0, ok, "", category=category[n])
+                                    for n, ok in passed.items()))
 
 
 def test_an_episode_holds_only_without_termination_and_inside_the_envelope():
-    from ftfc_gym.training.cards import envelope_criteria, kept_envelope
+    from ftfc_gym.assessment.criteria import load_criteria
+    from ftfc_gym.training.cards import kept_envelope
 
-    env = envelope_criteria()
+    env = {c.name for c in load_criteria() if c.category == "envelope"}
     assert {"bank_max", "pitch_max", "nz_max", "alpha_max"} <= env
     assert "tracking_nmae" not in env and "survived" not in env
-    assert kept_envelope(_episode(False, bank_max=True, tracking_nmae=False), env)
+    assert kept_envelope(_report(bank_max=True, tracking_nmae=False), terminated=False)
     # regression: ppo-rate-nofdi "survived" rudder-hardover at 63 deg bank and rolling
-    assert not kept_envelope(_episode(False, bank_max=False, tracking_nmae=True), env)
-    assert not kept_envelope(_episode(True, bank_max=True), env)
+    assert not kept_envelope(_report(bank_max=False, tracking_nmae=True), terminated=False)
+    assert not kept_envelope(_report(bank_max=True), terminated=True)
 
 
 def test_the_survival_bar_is_missed_by_an_agent_that_survives_in_an_upset():

@@ -98,6 +98,12 @@ class Report:
         return all(r.passed for r in self.criteria)
 
     @property
+    def envelope_kept(self) -> bool:
+        """True if every evaluated criterion of category ``envelope`` passed (load factor,
+        angle of attack, airspeed, Mach, bank, pitch, ground contact in the shipped set)."""
+        return all(r.passed for r in self.criteria if r.category == "envelope")
+
+    @property
     def failed(self) -> tuple[str, ...]:
         """Names of the failed criteria."""
         return tuple(r.name for r in self.criteria if not r.passed)

@@ -24,14 +24,15 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ftfc_gym.assessment.report import Report
 from ftfc_gym.controllers.agents import AGENTS, AGENTS_DIR
 from ftfc_gym.controllers.rl_policy import read_model_member
 from ftfc_gym.training.agents import recipe_command
 from ftfc_gym.training.provenance import jsonable
 from ftfc_gym.training.train import compact_model_zip
 
-__all__ = ["EVAL_ENV_KWARGS", "EVAL_SEEDS", "REFERENCE_SCENARIO", "envelope_criteria",
-           "evaluate_agent_table", "kept_envelope", "refresh_card", "ship_agent"]
+__all__ = ["EVAL_ENV_KWARGS", "EVAL_SEEDS", "REFERENCE_SCENARIO", "evaluate_agent_table",
+           "kept_envelope", "refresh_card", "ship_agent"]
 
 #: ``gym.make`` keywords of the card's evaluation (the campaigns' noisy defaults).
 EVAL_ENV_KWARGS: Mapping[str, Any] = {"sensor_noise": True, "turbulence": "light"}
@@ -69,26 +70,15 @@ def _fixed_scenarios(task: str, policy: str, fdi_mode: str | None) -> list[str]:
     return out
 
 
-def envelope_criteria() -> frozenset[str]:
-    """Names of the shipped assessment criteria of category ``envelope`` (load factor, angle
-    of attack, airspeed, Mach, bank, pitch, ground contact)."""
-    from ftfc_gym.assessment.criteria import load_criteria
-
-    return frozenset(c.name for c in load_criteria() if c.category == "envelope")
-
-
-def kept_envelope(episode: Mapping[str, Any], envelope: frozenset[str]) -> bool:
-    """True if ``episode`` (an episode record) ended without a termination and passed every
-    criterion of ``envelope`` that it was assessed on.
+def kept_envelope(report: Report, terminated: bool) -> bool:
+    """True if an episode ended without a termination and its assessment ``report`` passed
+    every envelope criterion (:attr:`~ftfc_gym.assessment.report.Report.envelope_kept`).
 
     The env terminates only past a departed-aircraft envelope (90 deg bank, for one); an
     aircraft that reaches the episode's end at 60 deg bank and rolling has survived it, but it
     is in an upset (the assessment's ``bank_max``, 45 deg), so it has not held the fault.
     """
-    if episode.get("terminated"):
-        return False
-    return all(bool(c.get("passed")) for c in episode.get("criteria") or ()
-               if c.get("name") in envelope)
+    return not terminated and report.envelope_kept
 
 
 def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | None,
@@ -113,18 +103,18 @@ def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | No
                           env_kwargs=kwargs)
             for sc, run_seeds in plan for seed in run_seeds]
     records = iter(run_jobs(jobs, workers=workers, progress=False))
-    envelope = envelope_criteria()
     rows = []
     for sc, run_seeds in plan:
         nmaes, passed, survived, held = [], 0, 0, 0
         for _ in run_seeds:
-            ep = next(records).episode
+            rec = next(records)
+            ep = rec.episode
             value = (ep.get("metrics") or {}).get("nmae_mean")
             if value is not None and math.isfinite(value):
                 nmaes.append(float(value))
             passed += bool(ep.get("passed"))
             survived += not bool(ep.get("terminated"))
-            held += kept_envelope(ep, envelope)
+            held += kept_envelope(rec.report, bool(ep.get("terminated")))
         rows.append({"scenario": sc, "episodes": len(run_seeds), "passed": passed,
                      "survived": survived, "held": held,
                      "nmae_mean": sum(nmaes) / len(nmaes) if nmaes else None,
