@@ -113,19 +113,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(agents_table(), end="")
             return 0
         if args.command == "refresh":
-            from ftfc_gym.training.cards import refresh_card
+            from ftfc_gym.training.cards import refresh_cards
 
             names = [n for n in args.names.split(",") if n]
-            if not names:
-                raise ValueError(f"refresh names no agent: {args.names!r}")
-            from ftfc_gym.controllers.agents import shipped_agents
-
-            for n in names:  # every name checked before the first card is rewritten
-                if n not in shipped_agents():
-                    raise ValueError(f"no shipped agent {n!r}; shipped: "
-                                     f"{list(shipped_agents())}")
-            for n in names:
-                print(refresh_card(n, workers=args.workers))
+            for folder in refresh_cards(names, workers=args.workers):
+                print(folder)
             return 0
         if args.command == "ship":
             from ftfc_gym.training.cards import ship_agent

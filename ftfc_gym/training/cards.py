@@ -32,7 +32,7 @@ from ftfc_gym.training.provenance import jsonable
 from ftfc_gym.training.train import compact_model_zip
 
 __all__ = ["EVAL_ENV_KWARGS", "EVAL_SEEDS", "REFERENCE_SCENARIO", "evaluate_agent_table",
-           "kept_envelope", "refresh_card", "ship_agent"]
+           "kept_envelope", "refresh_card", "refresh_cards", "ship_agent"]
 
 #: ``gym.make`` keywords of the card's evaluation (the campaigns' noisy defaults).
 EVAL_ENV_KWARGS: Mapping[str, Any] = {"sensor_noise": True, "turbulence": "light"}
@@ -306,10 +306,8 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     """
     if name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; agents: {list(AGENTS)}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        # checked before anything is copied into the package (run_jobs would only say so
-        # after the model file had been replaced)
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    _check_workers(workers)  # before anything is copied into the package (run_jobs would
+    # only say so after the model file had been replaced)
     recipe = AGENTS[name]
     run = Path(run_dir)
     best, record_file = run / "best.zip", run / "train.json"
@@ -375,24 +373,40 @@ def _write_card(folder: Path, card: Mapping[str, Any]) -> None:
     (folder / "card.md").write_text(_markdown(card))
 
 
-def refresh_card(name: str, workers: int = 1) -> Path:
-    """Fly the shipped agent ``name`` again and rewrite its card's evaluation table, trim
+def _check_workers(workers: Any) -> None:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+
+
+def refresh_cards(names: Sequence[str], workers: int = 1) -> list[Path]:
+    """Fly the shipped agents ``names`` again and rewrite each card's evaluation table, trim
     hold's score, quality bars and reference episode (after the criteria, the scenarios or the
     card's table changed); the model, the training record and the learning curve stay.
-    Needs no run folder, so it works on any checkout.
+    Needs no run folder, so it works on any checkout. Returns the agents' folders.
 
     Raises:
-        ValueError: ``name`` is no shipped agent, or bad ``workers``.
+        ValueError: no name, a name that is no shipped agent, or bad ``workers``; raised
+            before the first card is rewritten.
     """
     from ftfc_gym.controllers.agents import shipped_agents
 
-    if name not in shipped_agents():
-        raise ValueError(f"no shipped agent {name!r}; shipped: {list(shipped_agents())}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    folder = AGENTS_DIR / name
-    card = json.loads((folder / "card.json").read_text())
-    seeds = tuple(int(s) for s in card.get("evaluation_seeds", EVAL_SEEDS))
-    card.update(_evaluation(name, seeds, None, workers))
-    _write_card(folder, card)
-    return folder
+    if not names:
+        raise ValueError("no agent named; shipped: " + ", ".join(shipped_agents()))
+    for name in names:
+        if name not in shipped_agents():
+            raise ValueError(f"no shipped agent {name!r}; shipped: {list(shipped_agents())}")
+    _check_workers(workers)
+    folders = []
+    for name in names:
+        folder = AGENTS_DIR / name
+        card = json.loads((folder / "card.json").read_text())
+        seeds = tuple(int(s) for s in card.get("evaluation_seeds", EVAL_SEEDS))
+        card.update(_evaluation(name, seeds, None, workers))
+        _write_card(folder, card)
+        folders.append(folder)
+    return folders
+
+
+def refresh_card(name: str, workers: int = 1) -> Path:
+    """:func:`refresh_cards` of one agent."""
+    return refresh_cards([name], workers)[0]
