@@ -363,11 +363,8 @@ class OnboardModel:
     def _freeze(self, measured, positions_all, thrust_n, report) -> _Frozen:
         """:meth:`_freeze_states` with the states (and, without ``thrust_n``, the thrust)
         decoded from ``measured``."""
-        if report is not None:
-            self.set_report(report)
-        st = _states(measured)
         thrust = _thrust(measured) if thrust_n is None else thrust_n
-        return self._freeze_states(st, positions_all, thrust, None)
+        return self._freeze_states(_states(measured), positions_all, thrust, report)
 
     def _freeze_states(self, st: list[float], positions_all, thrust_n, report) -> _Frozen:
         """The frozen model at the decoded states ``st`` (:data:`REQUIRED_STATES` order)."""
