@@ -81,6 +81,7 @@ def _measure(row: BenchRow, steps: int) -> dict[str, Any]:
     import numpy as np
 
     from ftfc_gym.training.hyperparams import load_settings
+    from ftfc_gym.training.schedules import algorithm_kwargs
     from ftfc_gym.training.train import _make_env
 
     if row.backend == "env":
@@ -119,7 +120,8 @@ def _measure(row: BenchRow, steps: int) -> dict[str, Any]:
         torch.set_num_threads(row.threads)
     venv = DummyVecEnv([lambda: _make_env(_ENV_ID, _ENV_KWARGS, settings)
                         for _ in range(row.n_envs)])
-    model = cls(settings.policy, venv, seed=0, device="cpu", verbose=0, **dict(settings.kwargs))
+    model = cls(settings.policy, venv, seed=0, device="cpu", verbose=0,
+                **algorithm_kwargs(settings.kwargs))
     model.learn(warm)
     t0 = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)

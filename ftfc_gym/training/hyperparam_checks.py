@@ -19,6 +19,8 @@ import math
 from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
+from ftfc_gym.training.schedules import parse_linear
+
 __all__ = ["HYPERPARAM_RANGES", "check_hyperparams"]
 
 
@@ -66,6 +68,16 @@ def _ent_coef(value: Any) -> bool:
     return v is not None and v >= 0.0
 
 
+def _positive_or_linear(value: Any) -> bool:
+    """A number > 0, or rl-zoo3's linear schedule ``"lin_<number > 0>"``."""
+    if isinstance(value, str):
+        try:
+            return parse_linear(value) is not None
+        except ValueError:
+            return False
+    return _positive(value)
+
+
 def _layers(value: Any) -> bool:
     return isinstance(value, list | tuple) and all(_integer(w, 1) for w in value)
 
@@ -78,11 +90,11 @@ def _net_arch(value: Any) -> bool:
 
 
 HYPERPARAM_RANGES: Mapping[str, tuple[Callable[[Any], bool], str]] = {
-    "learning_rate": (_positive, "a number > 0"),
+    "learning_rate": (_positive_or_linear, "a number > 0 or 'lin_<number > 0>'"),
     "gamma": (_unit_interval(low_open=True), "a number in (0, 1]"),
     "tau": (_unit_interval(low_open=True), "a number in (0, 1]"),
     "gae_lambda": (_unit_interval(low_open=False), "a number in [0, 1]"),
-    "clip_range": (_positive, "a number > 0"),
+    "clip_range": (_positive_or_linear, "a number > 0 or 'lin_<number > 0>'"),
     "batch_size": (lambda v: _integer(v, 1), "an integer >= 1"),
     "buffer_size": (lambda v: _integer(v, 1), "an integer >= 1"),
     "n_steps": (lambda v: _integer(v, 1), "an integer >= 1"),

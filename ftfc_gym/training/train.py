@@ -30,7 +30,6 @@ and survival rate against env steps.
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -51,6 +50,7 @@ from ftfc_gym.envs.scaling import ObservationActionTransform, TransformConfig
 from ftfc_gym.evaluation.provenance import git_revision
 from ftfc_gym.training.hyperparams import TrainingSettings, load_settings
 from ftfc_gym.training.provenance import jsonable, versions
+from ftfc_gym.training.schedules import algorithm_kwargs
 
 __all__ = ["EVAL_SEED_BASE", "EPISODE_INFO_KEYS", "FINETUNE_KEYS", "compact_model_zip",
            "evaluate_model", "train"]
@@ -330,8 +330,8 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
     if resume or parent is not None:
         src = ck if resume else Path(str(init_from)) / "checkpoint"
         # the fine-tuning keys replace the saved ones (the optimisers are rebuilt with them)
-        custom = {k: copy.deepcopy(settings.kwargs[k]) for k in FINETUNE_KEYS
-                  if k in settings.kwargs}
+        built = algorithm_kwargs(settings.kwargs)
+        custom = {k: built[k] for k in FINETUNE_KEYS if k in built}
         model = cls.load(str(src / "model.zip"), env=venv, device="cpu",
                          custom_objects=custom)
         if off_policy and (src / "replay_buffer.pkl").exists():
@@ -341,7 +341,7 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
     else:
         # a deep copy: the algorithms add keys to policy_kwargs, the record keeps the file's
         model = cls(settings.policy, venv, seed=seed, device="cpu", verbose=0,
-                    **copy.deepcopy(dict(settings.kwargs)))
+                    **algorithm_kwargs(settings.kwargs))
         done_steps = 0
     best = min((c["nmae_mean"] for c in curve if c.get("nmae_mean") is not None),
                default=math.inf)
