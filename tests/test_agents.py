@@ -309,3 +309,68 @@ def test_agents_cli_bad_input_is_one_line_and_status_2(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "error:" in err
+
+
+def _record(recipe, settings, steps=1500):
+    return {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
+            "scenario": recipe.scenario, "trained_timesteps": steps, "settings": settings,
+            "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario}}
+
+
+def test_a_recipes_hyperparams_reach_its_command_and_its_card_once(tmp_path):
+    import dataclasses
+    import shlex
+
+    import ftfc_gym.training.cards as cards
+    from ftfc_gym.training.agents import recipe_command
+    from ftfc_gym.training.hyperparams import load_settings
+    from ftfc_gym.training.train import parse_assignments
+
+    over = {"learning_rate": "lin_3e-4", "policy_kwargs": {"net_arch": [64, 64]}}
+    recipe = dataclasses.replace(AGENTS["sac-rate-faults"], hyperparams=over)
+    cmd = recipe_command(recipe, tmp_path / "run")
+    pins = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--hyperparam"]
+    assert parse_assignments(pins, "hyperparam") == over
+    trained = load_settings(recipe.algorithm, recipe.env_id, recipe.backend, over).to_dict()
+    card = shlex.split(cards._card_command(recipe, _record(recipe, trained), tmp_path / "run"))
+    pins = [card[i + 1] for i, a in enumerate(card) if a == "--hyperparam"]
+    keys = [p.partition("=")[0] for p in pins]
+    assert sorted(keys) == sorted(set(keys)) == ["learning_rate", "policy_kwargs"]
+    again = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
+                          parse_assignments(pins, "hyperparam"))
+    assert again.to_dict()["kwargs"] == trained["kwargs"]
+
+
+def test_shipping_a_run_trained_with_other_hyperparams_than_its_recipe_is_refused(
+        tmp_path, monkeypatch):
+    """The ship check compared the env keywords, not the hyperparameters: a run trained with
+    a ``--hyperparam`` the recipe does not give could ship under the recipe's name, and
+    ``agents train`` would then train something else than the card's agent."""
+    import ftfc_gym.training.cards as cards
+    from ftfc_gym.training.hyperparams import load_settings
+
+    recipe = AGENTS["sac-rate-nominal"]
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best.zip").write_bytes(b"not read")
+    settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
+                             {"gamma": 0.98}).to_dict()
+    (run / "train.json").write_text(json.dumps(_record(recipe, settings)))
+    package = tmp_path / "package"
+    package.mkdir()
+    monkeypatch.setattr(cards, "AGENTS_DIR", package)
+    with pytest.raises(ValueError, match=r"other hyperparameters than the recipe of "
+                                         r"'sac-rate-nominal' \(gamma: run 0.98, recipe 0.99\)"):
+        cards.ship_agent(recipe.name, run)
+    assert not any(package.iterdir())
+
+
+def test_every_shipped_agent_was_trained_with_its_recipes_settings():
+    """``agents train`` runs the recipe's command: it trains the card's agent only if the
+    recipe (the package's file plus the recipe's ``hyperparams``) is what the run trained."""
+    from pathlib import Path
+
+    from ftfc_gym.training.cards import _check_recipe_settings
+
+    for name in shipped_agents():
+        _check_recipe_settings(name, AGENTS[name], _card(name)["training"], Path(name))

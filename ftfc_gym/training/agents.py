@@ -24,7 +24,8 @@ __all__ = ["agents_table", "recipe_command", "run_queue"]
 
 def recipe_command(recipe: AgentRecipe, out: str | Path, timesteps: int | None = None
                    ) -> list[str]:
-    """The ``ftfc-gym train`` command (argument list) that trains ``recipe`` into ``out``."""
+    """The ``ftfc-gym train`` command (argument list) that trains ``recipe`` into ``out``, its
+    ``hyperparams`` given as ``--hyperparam`` options."""
     import json
 
     cmd = ["ftfc-gym", "train", "--algo", recipe.algorithm, "--backend", recipe.backend,
@@ -33,6 +34,8 @@ def recipe_command(recipe: AgentRecipe, out: str | Path, timesteps: int | None =
         cmd += ["--env-kwarg", f"{k}={json.dumps(v)}"]
     cmd += ["--timesteps", str(recipe.timesteps if timesteps is None else timesteps),
             "--seed", str(recipe.seed), "--out", str(out)]
+    for k, v in recipe.hyperparams.items():
+        cmd += ["--hyperparam", f"{k}={json.dumps(v)}"]
     return cmd
 
 

@@ -16,6 +16,7 @@ beside it:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shlex
@@ -289,9 +290,39 @@ def _card_command(recipe: Any, record: Mapping[str, Any], run: str | Path) -> st
     if record.get("init_from"):
         raise ValueError(f"{run}: a fine-tuned run (--init-from {record['init_from']}); cards "
                          f"of fine-tuned runs are not supported")
-    return shlex.join(recipe_command(recipe, f"results/agents/{recipe.name}",
+    # the pins name every setting that differs from the file, the recipe's own overrides
+    # included, so the recipe's --hyperparam options would only repeat them
+    bare = dataclasses.replace(recipe, hyperparams={})
+    return shlex.join(recipe_command(bare, f"results/agents/{recipe.name}",
                                      record["trained_timesteps"])
                       + pinned_hyperparams(record.get("settings") or {}, recipe))
+
+
+def _check_recipe_settings(name: str, recipe: Any, record: Mapping[str, Any],
+                           run: Path) -> None:
+    """Refuse a run whose settings are not the recipe's: the package's hyperparameter file
+    with the recipe's ``hyperparams`` applied (records without settings are not checked)."""
+    from ftfc_gym.envs.scaling import TransformConfig
+    from ftfc_gym.training.hyperparams import load_settings
+
+    trained = record.get("settings")
+    if not trained:
+        return
+    want = load_settings(recipe.algorithm, recipe.env_id, recipe.backend, recipe.hyperparams)
+    kwargs = dict(trained.get("kwargs") or {})
+    keys = sorted(k for k in {*kwargs, *want.kwargs}
+                  if jsonable(kwargs.get(k)) != jsonable(want.kwargs.get(k)))
+    if int(trained.get("n_envs", want.n_envs)) != want.n_envs:
+        keys.append("n_envs")
+    if "transform" in trained and TransformConfig.from_dict(trained["transform"]) \
+            != want.transform:
+        keys.append("env_wrapper")
+    if keys:
+        diff = ", ".join(f"{k}: run {jsonable(kwargs.get(k))!r}, recipe "
+                         f"{jsonable(want.kwargs.get(k))!r}" if k in kwargs or k in want.kwargs
+                         else k for k in keys)
+        raise ValueError(f"{run}: trained with other hyperparameters than the recipe of "
+                         f"{name!r} ({diff})")
 
 
 def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS,
@@ -324,6 +355,7 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     if jsonable(trained_env) != jsonable(dict(recipe.env_kwargs)):  # e.g. fdi_mode
         raise ValueError(f"{run}: trained with env kwargs {jsonable(trained_env)}, the recipe "
                          f"of {name!r} has {jsonable(dict(recipe.env_kwargs))}")
+    _check_recipe_settings(name, recipe, record, run)
     command = _card_command(recipe, record, run)  # refuses a fine-tuned run, before copying
     member = read_model_member(best) or {}
     best_at = int((member.get("training") or {}).get("best_at_timesteps",

@@ -36,6 +36,9 @@ class AgentRecipe:
         timesteps: the training budget of the recipe, env steps.
         seed: the training seed.
         description: one line for ``ftfc-gym list``.
+        hyperparams: overrides of the package's hyperparameter file
+            (``ftfc_gym/training/hyperparams/<algorithm>.yml``, rl-zoo3's keys), given to
+            ``ftfc-gym train`` as ``--hyperparam KEY=JSON``; empty: the file's entry as it is.
     """
 
     name: str
@@ -47,6 +50,7 @@ class AgentRecipe:
     timesteps: int = 1_000_000
     seed: int = 0
     description: str = ""
+    hyperparams: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def sees_fdi(self) -> bool:
