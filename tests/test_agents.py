@@ -163,27 +163,34 @@ def test_shipping_a_fine_tuned_run_is_refused_in_one_line_before_anything_is_cop
     assert "--timesteps 1500" in cmd
 
 
-def test_shipping_a_run_trained_with_other_env_kwargs_is_refused(tmp_path, monkeypatch):
-    """Regression: ``ship`` compared algorithm, back end, env ID and scenario, not the env
-    keywords, so a run without the FDI report could ship as an agent that sees it."""
+def _ship_refused(tmp_path, monkeypatch, name, record, match):
+    """Ship a run folder holding ``record`` as ``name``: refused matching ``match``, with
+    nothing copied into the (patched) package folder."""
     import ftfc_gym.training.cards as cards
 
-    recipe = AGENTS["sac-rate-faults"]
     run = tmp_path / "run"
     run.mkdir()
     (run / "best.zip").write_bytes(b"not read")
-    record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
-              "scenario": recipe.scenario, "trained_timesteps": 1500,
-              "env_kwargs": {**recipe.env_kwargs, "fdi_mode": "none",
-                             "scenario": recipe.scenario}}
     (run / "train.json").write_text(json.dumps(record))
     package = tmp_path / "package"
     package.mkdir()
     monkeypatch.setattr(cards, "AGENTS_DIR", package)
-    with pytest.raises(ValueError, match=r"trained with env kwargs .*'fdi_mode': 'none'.*the "
-                                         r"recipe of 'sac-rate-faults' has"):
-        cards.ship_agent(recipe.name, run)
-    assert not any(package.iterdir())
+    with pytest.raises(ValueError, match=match):
+        cards.ship_agent(name, run)
+    assert not any(package.iterdir()), "nothing may be copied before the refusal"
+
+
+def test_shipping_a_run_trained_with_other_env_kwargs_is_refused(tmp_path, monkeypatch):
+    """Regression: ``ship`` compared algorithm, back end, env ID and scenario, not the env
+    keywords, so a run without the FDI report could ship as an agent that sees it."""
+    recipe = AGENTS["sac-rate-faults"]
+    record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
+              "scenario": recipe.scenario, "trained_timesteps": 1500,
+              "env_kwargs": {**recipe.env_kwargs, "fdi_mode": "none",
+                             "scenario": recipe.scenario}}
+    _ship_refused(tmp_path, monkeypatch, recipe.name, record,
+                  r"trained with env kwargs .*'fdi_mode': 'none'.*the recipe of "
+                  r"'sac-rate-faults' has")
 
 
 def test_the_survival_bar_applies_to_every_fault_trained_rate_agent():
@@ -346,23 +353,14 @@ def test_shipping_a_run_trained_with_other_hyperparams_than_its_recipe_is_refuse
     """The ship check compared the env keywords, not the hyperparameters: a run trained with
     a ``--hyperparam`` the recipe does not give could ship under the recipe's name, and
     ``agents train`` would then train something else than the card's agent."""
-    import ftfc_gym.training.cards as cards
     from ftfc_gym.training.hyperparams import load_settings
 
     recipe = AGENTS["sac-rate-nominal"]
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "best.zip").write_bytes(b"not read")
     settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
                              {"gamma": 0.98}).to_dict()
-    (run / "train.json").write_text(json.dumps(_record(recipe, settings)))
-    package = tmp_path / "package"
-    package.mkdir()
-    monkeypatch.setattr(cards, "AGENTS_DIR", package)
-    with pytest.raises(ValueError, match=r"other hyperparameters than the recipe of "
-                                         r"'sac-rate-nominal' \(gamma: run 0.98, recipe 0.99\)"):
-        cards.ship_agent(recipe.name, run)
-    assert not any(package.iterdir())
+    _ship_refused(tmp_path, monkeypatch, recipe.name, _record(recipe, settings),
+                  r"other hyperparameters than the recipe of 'sac-rate-nominal' "
+                  r"\(gamma: run 0.98, recipe 0.99\)")
 
 
 def test_every_shipped_agent_was_trained_with_its_recipes_settings():
