@@ -23,6 +23,7 @@ from pathlib import Path
 
 from ftfc_gym.evaluation.card import cell_stats, load_results, separating_scenarios
 from ftfc_gym.evaluation.compare import compare, fixed_scenarios
+from ftfc_gym.evaluation.provenance import machine
 
 POLICIES = ("zero", "conventional", "ndi-pinv", "ndi-mpc")
 
@@ -50,7 +51,8 @@ def main() -> None:
         "policies": pols,
         "scenarios": fixed_scenarios() if args.scenarios == "all" else args.scenarios,
         "episodes": args.episodes, "workers": args.workers, "wall_time_s": wall,
-        "cpu_count": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
+        "cpu_count": os.cpu_count(), "machine": machine(),
+        "load_average_1min": os.getloadavg()[0],
         "note": "measured on a shared machine; see load_average_1min",
         "separating": pairs, "ndi_mpc_fails": mpc_fails,
         "cells": [cell_stats(r).to_dict() for r in results],

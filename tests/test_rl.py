@@ -173,6 +173,11 @@ def test_training_resumes_from_its_checkpoint(tmp_path):
     record = json.loads((out / "train.json").read_text())
     assert record["trained_timesteps"] == 200
     assert [s["start_step"] for s in record["segments"]] == [0, 120]
+    # each segment says which processor ran it (a run can span machines, whose speeds differ)
+    from ftfc_gym.evaluation.provenance import cpu_model
+
+    assert [s["processor"] for s in record["segments"]] == [cpu_model()] * 2
+    assert record["machine"]["processor"] == cpu_model()
     state = json.loads((out / "checkpoint" / "state.json").read_text())
     assert state["num_timesteps"] == 200
     assert (out / "checkpoint" / "replay_buffer.pkl").is_file()

@@ -15,8 +15,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["git_revision", "package_version", "policy_fingerprint", "software_provenance",
-           "source_fingerprint"]
+__all__ = ["cpu_model", "git_revision", "machine", "package_version", "policy_fingerprint",
+           "software_provenance", "source_fingerprint"]
 
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
@@ -105,6 +105,29 @@ def policy_fingerprint(spec: str) -> str:
     if origin and Path(origin).is_file():
         return _file_digest(Path(origin))
     return ""
+
+
+def cpu_model() -> str:
+    """The processor's model name: ``/proc/cpuinfo``'s ``model name`` on Linux (e.g. "AMD
+    EPYC"), else :func:`platform.processor`, else the architecture. Timings depend on it: the
+    same benchmark has differed by a factor two between two two-core machines."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.partition(":")[2].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> dict[str, Any]:
+    """Where a timing was taken: platform, processor model (:func:`cpu_model`), number of
+    CPUs and Python version."""
+    import os
+
+    return {"platform": platform.platform(), "processor": cpu_model(),
+            "cpu_count": os.cpu_count(), "python": platform.python_version()}
 
 
 def software_provenance() -> dict[str, Any]:

@@ -195,7 +195,7 @@ def _markdown(card: Mapping[str, Any]) -> str:
              f"| timesteps | {t['trained_timesteps']:,} trained; this model is the held-out best "
              f"at {card['checkpoint_timesteps']:,} |",
              f"| wall time | {t['wall_time_s'] / 3600:.2f} h in {len(t['segments'])} segment(s), "
-             f"{t['machine'].get('cpu_count')} cores |",
+             f"{t['machine'].get('cpu_count')} cores ({t['machine'].get('processor')}) |",
              f"| seed | {t['seed']} |", "",
              "Reproduce (a fresh run from this command; resumable):", "",
              f"```\n{card['command']}\n```", "",

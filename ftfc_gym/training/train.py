@@ -34,7 +34,6 @@ import hashlib
 import json
 import math
 import os
-import platform
 import shlex
 import shutil
 import time
@@ -47,7 +46,7 @@ import numpy as np
 
 from ftfc_gym.controllers.rl_policy import ALGORITHMS, BACKENDS, MODEL_MEMBER, algorithm_class
 from ftfc_gym.envs.scaling import ObservationActionTransform, TransformConfig
-from ftfc_gym.evaluation.provenance import git_revision
+from ftfc_gym.evaluation.provenance import cpu_model, git_revision, machine
 from ftfc_gym.training.hyperparams import TrainingSettings, load_settings
 from ftfc_gym.training.provenance import jsonable, versions
 from ftfc_gym.training.schedules import algorithm_kwargs
@@ -181,12 +180,6 @@ def _write_json(path: Path, data: Any) -> None:
     os.replace(tmp, path)
 
 
-def _machine() -> dict[str, Any]:
-    return {"platform": platform.platform(), "processor": platform.processor() or
-            platform.machine(), "cpu_count": os.cpu_count(),
-            "python": platform.python_version()}
-
-
 def _command(algo: str, backend: str, env_id: str, scenario: str | None,
              env_kwargs: Mapping[str, Any], timesteps: int, seed: int, out: Path,
              overrides: Mapping[str, Any], init_from: str | Path | None = None) -> str:
@@ -282,7 +275,7 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
         "algorithm": algo, "backend": backend, "env_id": env_id, "scenario": scenario,
         "env_kwargs": jsonable(kwargs), "seed": seed, "settings": settings.to_dict(),
         "timesteps": total, "command": command, "versions": versions(),
-        "machine": _machine(), "segments": [],
+        "machine": machine(), "segments": [],
     }
     state_file = ck / "state.json"
     resume = state_file.exists() and not fresh
@@ -350,7 +343,7 @@ def train(algo: str, env_id: str = "ftfc_gym/B747-RateTracking-v0", *,
     # distribution) says which steps came from which code
     seg = {"segment": segment, "start_step": done_steps, "seed": seg_seed,
            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-           "code": git_revision()}
+           "code": git_revision(), "processor": cpu_model()}
     wall_before = sum(float(s.get("wall_s", 0.0)) for s in record["segments"])
 
     def save_checkpoint(steps: int) -> None:
