@@ -65,6 +65,13 @@ class AgentRecipe:
         return str(ENV_KWARGS[self.env_id]["task"])
 
 
+_SAC_RATE: Mapping[str, Any] = MappingProxyType({
+    "learning_rate": "lin_3e-4", "policy_kwargs": {"net_arch": [64, 64]}})
+"""The rate-task SAC recipes' overrides of ``sac.yml`` (project defaults, measured in
+``docs/rl-baselines.md``): the learning rate falls linearly from 3e-4 to zero, which steadied the
+held-out score late in training, and 64-unit layers, 1.5 times faster per env step than the
+file's 128 (``ftfc-gym bench train``)."""
+
 _RATE = "ftfc_gym/B747-RateTracking-v0"
 _ATT = "ftfc_gym/B747-AttitudeTracking-v0"
 
@@ -74,7 +81,8 @@ AGENTS: Mapping[str, AgentRecipe] = MappingProxyType({r.name: r for r in (
                 description="SAC (SBX) on the rate task, random faults and flight conditions, "
                             "noise and light turbulence, sees the FDI report"),
     AgentRecipe("sac-rate-faults-nofdi", "sac", "sbx", _RATE, "random-faults",
-                {**_NOISY, "fdi_mode": "none"},
+                {**_NOISY, "fdi_mode": "none"}, timesteps=1_500_000,
+                hyperparams=dict(_SAC_RATE),
                 description="as sac-rate-faults, without the FDI report (passive fault "
                             "tolerance only)"),
     AgentRecipe("sac-rate-nominal", "sac", "sbx", _RATE, "random-rate", dict(_NOISY),
