@@ -77,7 +77,7 @@ _ATT = "ftfc_gym/B747-AttitudeTracking-v0"
 
 AGENTS: Mapping[str, AgentRecipe] = MappingProxyType({r.name: r for r in (
     AgentRecipe("sac-rate-faults", "sac", "sbx", _RATE, "random-faults", dict(_NOISY),
-                timesteps=1_500_000,
+                timesteps=1_500_000, hyperparams=dict(_SAC_RATE),
                 description="SAC (SBX) on the rate task, random faults and flight conditions, "
                             "noise and light turbulence, sees the FDI report"),
     AgentRecipe("sac-rate-faults-nofdi", "sac", "sbx", _RATE, "random-faults",
