@@ -68,9 +68,10 @@ class AgentRecipe:
 _SAC_RATE: Mapping[str, Any] = MappingProxyType({
     "learning_rate": "lin_3e-4", "policy_kwargs": {"net_arch": [64, 64]}})
 """The rate-task SAC recipes' overrides of ``sac.yml`` (project defaults, measured in
-``docs/rl-baselines.md``): the learning rate falls linearly from 3e-4 to zero, which steadied the
-held-out score late in training, and 64-unit layers, 1.5 times faster per env step than the
-file's 128 (``ftfc-gym bench train``)."""
+``docs/rl-baselines.md``, "Runs of 2026-12-23"): the learning rate falls linearly from 3e-4 to
+zero (rl-zoo3's ``lin_``; over the last 500k steps the held-out score then moved within about
+2 points, against 7 for the constant rate), and 64-unit layers, 1.5 times faster per env step
+than the file's 128 (``ftfc-gym bench train``)."""
 
 _RATE = "ftfc_gym/B747-RateTracking-v0"
 _ATT = "ftfc_gym/B747-AttitudeTracking-v0"
