@@ -6,7 +6,9 @@ with ``python -m rl_zoo3.train ... -conf <file>``. Keys that are not keyword arg
 algorithm class (rl-zoo3's special keys): ``n_timesteps``, ``policy``, ``n_envs``,
 ``env_wrapper`` (here always :class:`~ftfc_gym.envs.wrappers.ScaledObservationAction`, whose
 keywords become the :class:`~ftfc_gym.envs.scaling.TransformConfig`) and ``normalize`` (must be
-false: the wrapper's fixed scaling replaces running statistics).
+false: the wrapper's fixed scaling replaces running statistics). ``learning_rate`` and
+``clip_range`` may be rl-zoo3's linear schedule ``"lin_<initial>"``
+(:mod:`ftfc_gym.training.schedules`); the settings keep the string.
 """
 
 from __future__ import annotations
