@@ -138,7 +138,8 @@ def test_shipping_a_fine_tuned_run_is_refused_in_one_line_before_anything_is_cop
     run = tmp_path / "run"
     run.mkdir()
     (run / "best.zip").write_bytes(b"not read")
-    settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
+    settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
+                             recipe.hyperparams).to_dict()
     record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
               "scenario": recipe.scenario, "trained_timesteps": 1500, "settings": settings,
               "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario},
@@ -357,7 +358,7 @@ def test_shipping_a_run_trained_with_other_hyperparams_than_its_recipe_is_refuse
 
     recipe = AGENTS["sac-rate-nominal"]
     settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
-                             {"gamma": 0.98}).to_dict()
+                             {**recipe.hyperparams, "gamma": 0.98}).to_dict()
     _ship_refused(tmp_path, monkeypatch, recipe.name, _record(recipe, settings),
                   r"other hyperparameters than the recipe of 'sac-rate-nominal' "
                   r"\(gamma: run 0.98, recipe 0.99\)")

@@ -87,6 +87,7 @@ AGENTS: Mapping[str, AgentRecipe] = MappingProxyType({r.name: r for r in (
                 description="as sac-rate-faults, without the FDI report (passive fault "
                             "tolerance only)"),
     AgentRecipe("sac-rate-nominal", "sac", "sbx", _RATE, "random-rate", dict(_NOISY),
+                hyperparams=dict(_SAC_RATE),
                 description="SAC (SBX) on the rate task without faults (what exposure to "
                             "faults buys), sees the FDI report"),
     AgentRecipe("ppo-rate", "ppo", "sb3", _RATE, "random-faults", dict(_NOISY),
