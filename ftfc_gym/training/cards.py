@@ -251,6 +251,27 @@ def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float |
     return bars
 
 
+def _differing_settings(trained: Mapping[str, Any], want: Any) -> dict[str, Any]:
+    """The settings of ``trained`` (a run record's ``settings``) that differ from ``want`` (a
+    :class:`~ftfc_gym.training.hyperparams.TrainingSettings`), by ``--hyperparam`` key, with
+    the trained value: algorithm keywords, ``n_envs`` and the wrapper (``env_wrapper``)."""
+    from ftfc_gym.envs.scaling import TransformConfig
+    from ftfc_gym.training.hyperparams import WRAPPER_NAME
+
+    out: dict[str, Any] = {}
+    kwargs = dict(trained.get("kwargs") or {})
+    for key in sorted({*kwargs, *want.kwargs}):
+        if jsonable(kwargs.get(key)) != jsonable(want.kwargs.get(key)):
+            out[key] = jsonable(kwargs.get(key))
+    if "n_envs" in trained and int(trained["n_envs"]) != want.n_envs:
+        out["n_envs"] = int(trained["n_envs"])
+    if "transform" in trained:
+        then = TransformConfig.from_dict(trained["transform"])
+        if then != want.transform:
+            out["env_wrapper"] = [{WRAPPER_NAME: then.to_dict()}]
+    return out
+
+
 def pinned_hyperparams(trained: Mapping[str, Any], recipe: Any) -> list[str]:
     """``--hyperparam`` options that make a card's command train what the run trained.
 
@@ -259,23 +280,16 @@ def pinned_hyperparams(trained: Mapping[str, Any], recipe: Any) -> list[str]:
     current hyperparameter file are pinned, so the command reproduces the agent after the
     file's defaults change (an agent trained before a change keeps its own settings).
     """
-    from ftfc_gym.envs.scaling import TransformConfig
-    from ftfc_gym.training.hyperparams import WRAPPER_NAME, load_settings
+    from ftfc_gym.training.hyperparams import load_settings
 
     if not trained:
         return []
     now = load_settings(recipe.algorithm, recipe.env_id, recipe.backend)
+    kwargs = dict(trained.get("kwargs") or {})
     out: list[str] = []
-    for key, value in dict(trained.get("kwargs") or {}).items():
-        if jsonable(now.kwargs.get(key)) != jsonable(value):
-            out += ["--hyperparam", f"{key}={json.dumps(jsonable(value))}"]
-    if "n_envs" in trained and int(trained["n_envs"]) != now.n_envs:
-        out += ["--hyperparam", f"n_envs={int(trained['n_envs'])}"]
-    if "transform" in trained:
-        then = TransformConfig.from_dict(trained["transform"])
-        if then != now.transform:
-            wrapper = [{WRAPPER_NAME: then.to_dict()}]
-            out += ["--hyperparam", f"env_wrapper={json.dumps(wrapper)}"]
+    for key, value in _differing_settings(trained, now).items():
+        if key in kwargs or key in ("n_envs", "env_wrapper"):  # a key the run never set
+            out += ["--hyperparam", f"{key}={json.dumps(value)}"]  # keeps the file's value
     return out
 
 
@@ -302,27 +316,19 @@ def _check_recipe_settings(name: str, recipe: Any, record: Mapping[str, Any],
                            run: Path) -> None:
     """Refuse a run whose settings are not the recipe's: the package's hyperparameter file
     with the recipe's ``hyperparams`` applied (records without settings are not checked)."""
-    from ftfc_gym.envs.scaling import TransformConfig
     from ftfc_gym.training.hyperparams import load_settings
 
     trained = record.get("settings")
     if not trained:
         return
     want = load_settings(recipe.algorithm, recipe.env_id, recipe.backend, recipe.hyperparams)
-    kwargs = dict(trained.get("kwargs") or {})
-    keys = sorted(k for k in {*kwargs, *want.kwargs}
-                  if jsonable(kwargs.get(k)) != jsonable(want.kwargs.get(k)))
-    if int(trained.get("n_envs", want.n_envs)) != want.n_envs:
-        keys.append("n_envs")
-    if "transform" in trained and TransformConfig.from_dict(trained["transform"]) \
-            != want.transform:
-        keys.append("env_wrapper")
-    if keys:
-        diff = ", ".join(f"{k}: run {jsonable(kwargs.get(k))!r}, recipe "
-                         f"{jsonable(want.kwargs.get(k))!r}" if k in kwargs or k in want.kwargs
-                         else k for k in keys)
+    diff = _differing_settings(trained, want)
+    if diff:
+        parts = ", ".join(k if k in ("n_envs", "env_wrapper") else
+                          f"{k}: run {v!r}, recipe {jsonable(want.kwargs.get(k))!r}"
+                          for k, v in diff.items())
         raise ValueError(f"{run}: trained with other hyperparameters than the recipe of "
-                         f"{name!r} ({diff})")
+                         f"{name!r} ({parts})")
 
 
 def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS,
