@@ -113,6 +113,19 @@ def test_ndi_mpc_attitude_tracking_on_one_seed():
     assert ep["metrics"]["nmae_mean"] <= ATTITUDE_TARGET, ep["metrics"]["nmae_mean"]
 
 
+def test_ndi_mpc_attitude_loop_takes_out_gusts_in_light_turbulence():
+    """In the campaigns' light turbulence the sideslip error is the gusts the sideslip loop
+    does not take out. With the rate task's 0.5 s yaw-rate reference model behind it, and a
+    0.2 s sideslip filter, that loop amplified them near 1.5 rad/s: seed 0 scored 15.4 %
+    sideslip and 8.3 % mean nMAE. The attitude task's own time constants and the 0.05 s
+    filter take a third of it out (10.5 % and 6.7 %; issue 12's 5 % is not met in
+    turbulence, docs/controllers.md)."""
+    ep = _fly("ndi-mpc", "nominal-attitude", **CAMPAIGN_DISTURBANCES).episode
+    assert ep["metrics"]["survived"]
+    assert ep["metrics"]["nmae/beta"] < 0.12, ep["metrics"]["nmae/beta"]
+    assert ep["metrics"]["nmae_mean"] < 0.075, ep["metrics"]["nmae_mean"]
+
+
 # ------------------------------------------------------------------------ spread
 def test_campaign_seeds_give_different_flights():
     record, _ = evaluate("zero", scenario="nominal", episodes=2, seed=0,

@@ -257,6 +257,30 @@ def test_bad_configuration_raises():
     assert cfg.mpc.reference_time_constants == NdiMpcPolicyConfig().mpc.reference_time_constants
 
 
+@pytest.mark.parametrize("name", ["ndi-mpc", "ndi-pinv"])
+def test_ndi_loops_track_the_attitude_tasks_own_rate_reference_model(name):
+    """On the attitude task the yaw-rate reference is the sideslip loop's inner loop and takes
+    ATTITUDE_TIME_CONSTANTS; the rate task keeps REFERENCE_TIME_CONSTANTS."""
+    from ftfc_gym.controllers.ndi_mpc_config import REFERENCE_TIME_CONSTANTS
+    from ftfc_gym.controllers.rate_reference import ATTITUDE_TIME_CONSTANTS
+
+    assert ATTITUDE_TIME_CONSTANTS[2] < REFERENCE_TIME_CONSTANTS[2]
+    for env_id, tau in (("ftfc_gym/B747-RateTracking-v0", REFERENCE_TIME_CONSTANTS),
+                        ("ftfc_gym/B747-AttitudeTracking-v0", ATTITUDE_TIME_CONSTANTS)):
+        env = gym.make(env_id, duration_s=1.0)
+        pol = make_policy(name, env)
+        obs, _ = env.reset(seed=0)
+        pol.predict(obs)
+        ctl = pol.controllers[0]
+        assert np.array_equal(ctl._alpha, ctl.reader.dt / np.asarray(tau)), env_id
+        if name == "ndi-mpc":
+            assert ctl.mpc.reference_time_constants == tuple(tau)
+        env.close()
+    for cls in (NdiMpcPolicyConfig, NdiPinvConfig):
+        with pytest.raises(ValueError, match="attitude_time_constants"):
+            cls.from_dict({"attitude_time_constants": (0.3, 0.3, 0.0)})
+
+
 def test_oracle_fdi_gives_the_onboard_model_the_separation_mass_and_damage():
     env = gym.make("ftfc_gym/B747-ElAl1862-v0", duration_s=12.0)
     pol = make_policy("ndi-mpc", env)

@@ -52,6 +52,7 @@ from .rate_loop_settings import (
 from .rate_model import finite_difference_jacobian
 from .rate_reference import (
     ATTITUDE_LOOP,
+    ATTITUDE_TIME_CONSTANTS,
     INTEGRAL_GAIN,
     INTEGRAL_LIMIT_DEG_S,
     NdiRateCommand,
@@ -113,6 +114,9 @@ class NdiPinvConfig:
         accel_limit: (3,) angular-acceleration limit of that reference model, rad/s².
         integral_gain, integral_limit_deg_s: integral action on the rate error, as
             ``ndi-mpc``'s (:class:`~.rate_reference.RateIntegral`).
+        attitude_time_constants: (3,) time constants of that response on the attitude task,
+            s (> 0), in place of ``reference_time_constants``, as ``ndi-mpc``'s
+            (:data:`~.rate_reference.ATTITUDE_TIME_CONSTANTS`).
         weights: allocation weight per controlled surface (scalar or one per surface, > 0):
             larger moves the surface less.
         use_fdi: apply the FDI report (the ``fdi`` key) to the model and the limits.
@@ -125,6 +129,7 @@ class NdiPinvConfig:
     accel_limit: tuple = POLICY_ACCEL_LIMIT
     integral_gain: float = INTEGRAL_GAIN
     integral_limit_deg_s: float = INTEGRAL_LIMIT_DEG_S
+    attitude_time_constants: tuple = ATTITUDE_TIME_CONSTANTS
     weights: float | tuple = 1.0
     use_fdi: bool = True
     attitude: AttitudeToRatesConfig = ATTITUDE_LOOP
@@ -160,9 +165,11 @@ class _NdiPinvController:
         if self._w.shape != (m,):
             raise ValueError(f"weights has {w.size} values but {m} surfaces are controlled")
         self.dt = reader.dt
-        self._alpha = self.dt / np.asarray(config.reference_time_constants)
         self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
                                        config.integral_gain, config.integral_limit_deg_s, self.dt)
+        self._alpha = self.dt / np.asarray(
+            config.attitude_time_constants if self._command.source.mode == "attitude"
+            else config.reference_time_constants)
         self._decay = (1.0 - self._alpha).tolist()  # first_order_horizon's one-step decay
 
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray:

@@ -56,6 +56,7 @@ from .rate_loop_settings import (
 )
 from .rate_reference import (
     ATTITUDE_LOOP,
+    ATTITUDE_TIME_CONSTANTS,
     INTEGRAL_GAIN,
     INTEGRAL_LIMIT_DEG_S,
     NdiRateCommand,
@@ -141,6 +142,9 @@ class NdiMpcPolicyConfig:
         integral_gain: integral action on the rate error added to the reference, 1/s (>= 0;
             0 disables; see :class:`~.rate_reference.RateIntegral`).
         integral_limit_deg_s: bound of that correction per axis, deg/s (> 0).
+        attitude_time_constants: (3,) time constants (roll, pitch, yaw) of the rate reference
+            model on the attitude task, s (> 0), in place of ``mpc.reference_time_constants``
+            (:data:`~.rate_reference.ATTITUDE_TIME_CONSTANTS`).
         weight_lb: gross weight of the nominal onboard model, lb; ``None``: the mass the
             ``fdi`` key reports at every episode start, or without that key the weight
             estimated from the lift (:func:`~.observation.estimate_weight_lb`). With FDI in
@@ -156,6 +160,7 @@ class NdiMpcPolicyConfig:
     accel_limit: tuple = POLICY_ACCEL_LIMIT
     integral_gain: float = INTEGRAL_GAIN
     integral_limit_deg_s: float = INTEGRAL_LIMIT_DEG_S
+    attitude_time_constants: tuple = ATTITUDE_TIME_CONSTANTS
     weight_lb: float | None = None
     flap_deg: float = 0.0
     diagnostics_size: int = 4096
@@ -509,12 +514,16 @@ class _NdiMpcController:
         self.reader = reader
         self.plumbing = EffectorPlumbing(reader.action_effectors)
         self.ctx = ModelContext(reader, self.plumbing, config.mpc.use_fdi, config.weight_lb)
-        mpc = config.mpc
-        self._alpha = mpc.sample_time / np.asarray(mpc.reference_time_constants, dtype=float)
-        self._horizon = np.zeros((mpc.horizon, 3))
         self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
                                        config.integral_gain, config.integral_limit_deg_s,
-                                       mpc.sample_time)
+                                       config.mpc.sample_time)
+        self.mpc = mpc = (dataclasses.replace(config.mpc, reference_time_constants=(
+            config.attitude_time_constants)) if self._command.source.mode == "attitude"
+            else config.mpc)
+        """The core's settings: ``config.mpc``, with ``attitude_time_constants`` on the
+        attitude task."""
+        self._alpha = mpc.sample_time / np.asarray(mpc.reference_time_constants, dtype=float)
+        self._horizon = np.zeros((mpc.horizon, 3))
         self._ref_rows = np.zeros((mpc.horizon, 3))
         self._log = log
         self._on_diag = on_diag
@@ -539,7 +548,7 @@ class _NdiMpcController:
         if self._core is None:
             _, g0 = rate_model.evaluate(m.pqr)
             g_setup = np.where(np.abs(g0) > 0.0, g0, 1e-3)  # keep the full sparsity pattern
-            self._core = NdiMpcCore(self.config.mpc, len(ctx.names), g_setup,
+            self._core = NdiMpcCore(self.mpc, len(ctx.names), g_setup,
                                     ctx.healthy_limits)
         ref, _ = self._command(obs, m)
         rows = self._command.filter.preview(ref, self._ref_rows)

@@ -3,9 +3,11 @@
 ``ndi-mpc`` (:class:`~.ndi_mpc_policy.NdiMpcPolicyConfig`), ``ndi-pinv`` and ``conventional``
 (:mod:`.baselines`) take the same kinds of settings: the attitude loop (``attitude``, a mapping
 of which overrides some fields of :data:`~.rate_reference.ATTITUDE_LOOP`), per-axis triples
-(roll, pitch, yaw), the rate integral (``integral_gain``, ``integral_limit_deg_s``) and the
-nominal weight (``weight_lb``). Their configuration classes build and check them here, so that
-one setting means and is checked the same in every controller.
+(roll, pitch, yaw: the command filter's ``accel_limit``, and in the NDI loops the attitude
+task's ``attitude_time_constants``), the rate integral (``integral_gain``,
+``integral_limit_deg_s``) and the nominal weight (``weight_lb``). Their configuration classes
+build and check them here, so that one setting means and is checked the same in every
+controller.
 """
 
 from __future__ import annotations
@@ -60,10 +62,10 @@ def check_integral(gain: float, limit_deg_s: float) -> None:
 
 def check_rate_loop_settings(config: Any) -> None:
     """Check the shared fields of the frozen configuration ``config`` in its ``__post_init__``:
-    ``accel_limit`` (stored as a float triple), ``integral_gain``, ``integral_limit_deg_s`` and
-    ``weight_lb``."""
-    object.__setattr__(config, "accel_limit", positive_triple("accel_limit",
-                                                              config.accel_limit))
+    ``accel_limit`` and ``attitude_time_constants`` (stored as float triples),
+    ``integral_gain``, ``integral_limit_deg_s`` and ``weight_lb``."""
+    for name in ("accel_limit", "attitude_time_constants"):
+        object.__setattr__(config, name, positive_triple(name, getattr(config, name)))
     check_integral(config.integral_gain, config.integral_limit_deg_s)
     check_weight_lb(config.weight_lb)
 

@@ -27,7 +27,8 @@ from ftfc_gym.guidance._common import wrap_pi
 
 from .observation import Measured, ObservationReader
 
-__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
+__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "ATTITUDE_TIME_CONSTANTS", "INTEGRAL_GAIN",
+           "INTEGRAL_LIMIT_DEG_S",
            "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel",
            "CommandFilter", "NdiRateCommand", "RateIntegral", "RateReferenceSource",
            "attitude_loop_config",
@@ -143,11 +144,26 @@ class CommandFilter:
         return out
 
 
-SIDESLIP_FILTER_S = 0.2
+SIDESLIP_FILTER_S = 0.05
 """Time constant of the first-order low-pass on the measured sideslip the attitude loop feeds
-back, s (project default: sideslip is the noisiest attitude measurement, 0.1 deg white noise in
-the default sensor model, and the sideslip gain multiplies it into yaw-rate commands; 0.2 s cuts
-that noise by about a factor five and stays well inside the Dutch roll's ~6 s period)."""
+back, s (project default). Sideslip is the noisiest attitude measurement (0.1 deg white noise
+per 50 Hz sample in the default sensor model) and the sideslip gain multiplies it into yaw-rate
+commands; 0.05 s leaves about 0.04 deg of it (0.2 s left 0.02 deg) and costs 6 deg of phase at
+the sideslip loop's 2 rad/s, where 0.2 s cost 22 deg. In light turbulence the gusts, not the
+noise, set the sideslip error, and the loop's phase margin sets how much of them it takes out
+(``ndi-mpc``, ``nominal-attitude``: docs/controllers.md)."""
+
+ATTITUDE_TIME_CONSTANTS: tuple[float, float, float] = (0.3, 0.3, 0.2)
+"""Time constants (roll, pitch, yaw), s, of the first-order rate reference model the NDI loops
+(``ndi-mpc``, ``ndi-pinv``) track on the attitude task, in place of the rate task's
+``REFERENCE_TIME_CONSTANTS`` (0.3, 0.3, 0.5) (project default, measured in
+docs/controllers.md). There the yaw-rate reference is the inner loop of the sideslip loop
+(``r += k_beta beta``), and its 0.5 s lag left that loop so little phase margin that it
+amplified the gusts of light turbulence near 1.5 rad/s instead of taking them out. At 0.2 s
+the sideslip error in light turbulence falls by a third. At 0.1 s, or with a sideslip gain of
+2.5 or more, gusts drive a limit cycle: the rudders swing between their 25 deg stops at their
+rate limit, which the 0.2 s horizon cannot foresee. Roll and pitch keep the rate task's
+constants."""
 
 
 @dataclass(frozen=True)
