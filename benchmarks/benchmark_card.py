@@ -28,7 +28,7 @@ from ftfc_gym.evaluation.provenance import machine
 POLICIES = ("zero", "conventional", "ndi-pinv", "ndi-mpc")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--scenarios", default="all")
@@ -36,7 +36,12 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="results/card")
     ap.add_argument("--docs", default=None, help="copy card.md and card.png here")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    if args.docs:  # before the campaign, not after it: a bad folder must not cost a run
+        docs = Path(args.docs)
+        if docs.exists() and not docs.is_dir():
+            ap.error(f"--docs {args.docs!r} is not a folder")
+        docs.mkdir(parents=True, exist_ok=True)
     pols = [p for p in args.policies.split(",") if p]
     t0 = time.perf_counter()
     compare(pols, args.scenarios, args.out, episodes=args.episodes, workers=args.workers,
