@@ -87,6 +87,25 @@ def test_round_trip_through_json_keeps_data_and_nan():
         Trajectory.from_dict({**traj.to_dict(), "extra": 1})
 
 
+@pytest.mark.parametrize("values", [
+    np.array([0.1, -0.0, 1e300, np.nan, np.inf, -np.inf]),
+    np.array([0.25, 3.0], dtype=np.float32),
+    np.array([1, -2, 3]), np.array([3, 4], dtype=np.uint8),
+    np.array([True, False]), np.zeros(0),
+    np.array([[1.0, np.nan], [2.0, 3.0]]),  # 2-D: the element-wise path
+])
+def test_jsonable_arrays_convert_as_element_by_element(values):
+    """The 1-D numeric fast path gives the list the element-wise conversion gives: the same
+    Python types and values, non-finite floats as None."""
+    from ftfc_gym.assessment.trajectory import _jsonable
+
+    fast = _jsonable(values)
+    slow = [_jsonable(v) for v in values.tolist()]
+    assert json.dumps(fast, allow_nan=False) == json.dumps(slow, allow_nan=False)
+    flat = lambda x: [y for v in x for y in (flat(v) if isinstance(v, list) else [v])]  # noqa: E731
+    assert [type(v) for v in flat(fast)] == [type(v) for v in flat(slow)]
+
+
 def test_structure_errors_name_the_channel():
     with pytest.raises(TrajectoryError, match="'q' has 3 samples but time has 4"):
         Trajectory(np.arange(4.0), {"q": np.zeros(3)})

@@ -166,6 +166,14 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {str(k): _jsonable(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
+        if value.ndim == 1 and value.dtype.kind in "biuf":
+            # the same list the element-wise conversion below builds, without a Python call
+            # per sample (a 2-minute trajectory has about 400,000 of them): tolist() already
+            # gives Python bools, ints and floats; only non-finite floats need replacing
+            out = value.tolist()
+            if value.dtype.kind == "f" and not np.isfinite(value).all():
+                out = [v if math.isfinite(v) else None for v in out]
+            return out
         return [_jsonable(v) for v in value.tolist()]
     if isinstance(value, (list, tuple)):
         return [_jsonable(v) for v in value]
