@@ -159,11 +159,11 @@ ATTITUDE_TIME_CONSTANTS: tuple[float, float, float] = (0.3, 0.3, 0.2)
 ``REFERENCE_TIME_CONSTANTS`` (0.3, 0.3, 0.5) (project default, measured in
 docs/controllers.md). There the yaw-rate reference is the inner loop of the sideslip loop
 (``r += k_beta beta``), and its 0.5 s lag left that loop so little phase margin that it
-amplified the gusts of light turbulence near 1.5 rad/s instead of taking them out. At 0.2 s
-the sideslip error in light turbulence falls by a third. At 0.1 s, or with a sideslip gain of
-2.5 or more, gusts drive a limit cycle: the rudders swing between their 25 deg stops at their
-rate limit, which the 0.2 s horizon cannot foresee. Roll and pitch keep the rate task's
-constants."""
+amplified the gusts of light turbulence near 1.5 rad/s instead of taking them out. At 0.2 s,
+with the 0.05 s :data:`SIDESLIP_FILTER_S`, the sideslip error in light turbulence falls by a
+third. At 0.1 s, or with a sideslip gain of 2.5 or more, gusts drive a limit cycle: the
+rudders swing between their 25 deg stops at their rate limit, which the 0.2 s horizon cannot
+foresee. Roll and pitch keep the rate task's constants."""
 
 
 @dataclass(frozen=True)
