@@ -166,10 +166,10 @@ class _NdiPinvController:
             raise ValueError(f"weights has {w.size} values but {m} surfaces are controlled")
         self.dt = reader.dt
         self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
-                                       config.integral_gain, config.integral_limit_deg_s, self.dt)
-        self._alpha = self.dt / np.asarray(
-            config.attitude_time_constants if self._command.source.mode == "attitude"
-            else config.reference_time_constants)
+                                       config.integral_gain, config.integral_limit_deg_s, self.dt,
+                                       (config.reference_time_constants,
+                                        config.attitude_time_constants))
+        self._alpha = self.dt / np.asarray(self._command.time_constants)
         self._decay = (1.0 - self._alpha).tolist()  # first_order_horizon's one-step decay
 
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray:

@@ -12,7 +12,8 @@ One control step (sample time ``T`` = the environment's control step):
 1. decode the observation (:class:`~.observation.ObservationReader`);
 2. the rate reference from the outer loop (:class:`~.rate_reference.RateReferenceSource`) and,
    over the horizon, a first-order reference model per axis from the measured rates towards it
-   (time constants ``NdiMpcConfig.reference_time_constants``; the layout has no reference
+   (time constants ``NdiMpcConfig.reference_time_constants``, on the attitude task
+   ``NdiMpcPolicyConfig.attitude_time_constants``; the layout has no reference
    preview, so the reference itself is held over the horizon);
 3. the onboard model ``f(x)``, ``g(x)`` of the body-rate dynamics at the measured state (with
    the measured alpha-dot, flaps and gear) with the FDI report applied, its effectors, mass,
@@ -516,12 +517,12 @@ class _NdiMpcController:
         self.ctx = ModelContext(reader, self.plumbing, config.mpc.use_fdi, config.weight_lb)
         self._command = NdiRateCommand(reader, config.attitude, np.asarray(config.accel_limit),
                                        config.integral_gain, config.integral_limit_deg_s,
-                                       config.mpc.sample_time)
-        self.mpc = mpc = (dataclasses.replace(config.mpc, reference_time_constants=(
-            config.attitude_time_constants)) if self._command.source.mode == "attitude"
-            else config.mpc)
-        """The core's settings: ``config.mpc``, with ``attitude_time_constants`` on the
-        attitude task."""
+                                       config.mpc.sample_time,
+                                       (config.mpc.reference_time_constants,
+                                        config.attitude_time_constants))
+        self.mpc = mpc = dataclasses.replace(
+            config.mpc, reference_time_constants=self._command.time_constants)
+        """The core's settings: ``config.mpc`` with the time constants of the layout's task."""
         self._alpha = mpc.sample_time / np.asarray(mpc.reference_time_constants, dtype=float)
         self._horizon = np.zeros((mpc.horizon, 3))
         self._ref_rows = np.zeros((mpc.horizon, 3))

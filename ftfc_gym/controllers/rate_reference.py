@@ -25,10 +25,11 @@ import numpy as np
 from ftfc_gym.guidance import AttitudeToRates, AttitudeToRatesConfig
 from ftfc_gym.guidance._common import wrap_pi
 
+from .ndi_mpc_config import REFERENCE_TIME_CONSTANTS
 from .observation import Measured, ObservationReader
 
-__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "ATTITUDE_TIME_CONSTANTS", "INTEGRAL_GAIN",
-           "INTEGRAL_LIMIT_DEG_S",
+__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "ATTITUDE_TIME_CONSTANTS",
+           "ATTITUDE_YAW_TIME_CONSTANT_S", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
            "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel",
            "CommandFilter", "NdiRateCommand", "RateIntegral", "RateReferenceSource",
            "attitude_loop_config",
@@ -153,17 +154,21 @@ the sideslip loop's 2 rad/s, where 0.2 s cost 22 deg. In light turbulence the gu
 noise, set the sideslip error, and the loop's phase margin sets how much of them it takes out
 (``ndi-mpc``, ``nominal-attitude``: docs/controllers.md)."""
 
-ATTITUDE_TIME_CONSTANTS: tuple[float, float, float] = (0.3, 0.3, 0.2)
-"""Time constants (roll, pitch, yaw), s, of the first-order rate reference model the NDI loops
-(``ndi-mpc``, ``ndi-pinv``) track on the attitude task, in place of the rate task's
-``REFERENCE_TIME_CONSTANTS`` (0.3, 0.3, 0.5) (project default, measured in
-docs/controllers.md). There the yaw-rate reference is the inner loop of the sideslip loop
-(``r += k_beta beta``), and its 0.5 s lag left that loop so little phase margin that it
-amplified the gusts of light turbulence near 1.5 rad/s instead of taking them out. At 0.2 s,
-with the 0.05 s :data:`SIDESLIP_FILTER_S`, the sideslip error in light turbulence falls by a
-third. At 0.1 s, or with a sideslip gain of 2.5 or more, gusts drive a limit cycle: the
-rudders swing between their 25 deg stops at their rate limit, which the 0.2 s horizon cannot
-foresee. Roll and pitch keep the rate task's constants."""
+ATTITUDE_YAW_TIME_CONSTANT_S = 0.2
+"""Time constant of the first-order yaw-rate reference model the NDI loops (``ndi-mpc``,
+``ndi-pinv``) track on the attitude task, s, in place of the rate task's yaw entry of
+``REFERENCE_TIME_CONSTANTS`` (project default, measured in docs/controllers.md). There the
+yaw-rate reference is the inner loop of the sideslip loop (``r += k_beta beta``), and the rate
+task's slower yaw lag left that loop so little phase margin that it amplified the gusts of
+light turbulence near 1.5 rad/s instead of taking them out. At 0.2 s, with the 0.05 s
+:data:`SIDESLIP_FILTER_S`, the sideslip error in light turbulence falls by a third. At 0.1 s,
+or with a sideslip gain of 2.5 or more, gusts drive a limit cycle: the rudders swing between
+their 25 deg stops at their rate limit, which the 0.2 s horizon cannot foresee."""
+
+ATTITUDE_TIME_CONSTANTS: tuple[float, float, float] = (
+    REFERENCE_TIME_CONSTANTS[0], REFERENCE_TIME_CONSTANTS[1], ATTITUDE_YAW_TIME_CONSTANT_S)
+"""Time constants (roll, pitch, yaw), s, of the NDI loops' rate reference model on the attitude
+task: the rate task's roll and pitch, :data:`ATTITUDE_YAW_TIME_CONSTANT_S` in yaw."""
 
 
 @dataclass(frozen=True)
@@ -400,12 +405,19 @@ class NdiRateCommand:
         integral_gain: ``k_i``, 1/s.
         integral_limit_deg_s: bound of the integral correction per axis, deg/s.
         dt: control step, s.
+        time_constants: (rate and manoeuvre tasks, attitude task): the (3,) time constants,
+            s, of the first-order rate response the loop asks for; :attr:`time_constants`
+            holds the one of this layout's task.
     """
 
     def __init__(self, reader: ObservationReader, attitude: AttitudeToRatesConfig | None,
                  accel_limit: np.ndarray, integral_gain: float, integral_limit_deg_s: float,
-                 dt: float) -> None:
+                 dt: float, time_constants: tuple[tuple[float, float, float],
+                                                  tuple[float, float, float]]) -> None:
         self.source = RateReferenceSource(reader, attitude)
+        self.time_constants: tuple[float, float, float] = tuple(
+            time_constants[1] if self.source.mode == "attitude" else time_constants[0])
+        """Time constants (roll, pitch, yaw) of the rate response for this layout's task, s."""
         self.filter = CommandFilter(np.asarray(accel_limit, dtype=float), dt)
         self.integral = RateIntegral(integral_gain, math.radians(integral_limit_deg_s), dt)
         self.attained = True
