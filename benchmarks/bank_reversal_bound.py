@@ -26,10 +26,15 @@ from scipy.optimize import linprog
 from scipy.sparse import lil_matrix
 
 from ftfc_gym.envs.scenarios import ATTITUDE_PITCH_SCALE, ATTITUDE_ROLL_SCALE
-from ftfc_gym.guidance.references import DALLY_2022_RISE_S, dally_van_kampen_2022
+from ftfc_gym.guidance.references import (
+    DALLY_2022_DURATION_S,
+    DALLY_2022_RISE_S,
+    DALLY_2022_ROLL_TIMES_S,
+    dally_van_kampen_2022,
+)
 
-REVERSAL_S = (10.0, 20.0)
-"""One reversal (+15 to -15 deg, starting at 10 s) and its hold, up to the next at 20 s."""
+REVERSAL_S = (DALLY_2022_ROLL_TIMES_S[1], DALLY_2022_ROLL_TIMES_S[2])
+"""One reversal (+15 to -15 deg, the second roll step) and its hold, up to the next step."""
 CASES = ((12.0, 9.0), (11.0, 8.5), (12.0, 12.0), (9.0, 9.0))
 """(p_max deg/s, a0 deg/s²): the measured pair first, then neighbours to show the bound's
 sensitivity."""
@@ -42,8 +47,8 @@ def _bank_reference():
 
 
 def span_deg() -> float:
-    """The bank reference's span over the scenario's 80 s, deg (the nMAE denominator)."""
-    r = np.degrees(_bank_reference().sample(np.arange(0.0, 80.0, 0.02)))
+    """The bank reference's span over the scenario, deg (the nMAE denominator)."""
+    r = np.degrees(_bank_reference().sample(np.arange(0.0, DALLY_2022_DURATION_S, 0.02)))
     return float(r.max() - r.min())
 
 
