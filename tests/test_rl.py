@@ -4,6 +4,7 @@ checkpoints that cannot be flown."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import zipfile
 
@@ -136,6 +137,48 @@ def test_action_expo_keeps_fine_resolution_and_full_authority():
             TransformConfig(action_expo=bad)
 
 
+def test_yaw_sideslip_gain_adds_sideslip_feedback_to_the_rudders_only():
+    from ftfc_gym.aircraft.effectors import effector
+    from ftfc_gym.envs.layout import observation_layout
+
+    lay = observation_layout("attitude")
+    plain = ObservationActionTransform.from_layout(
+        lay, TransformConfig(action_scale=1.0, action_mixing="axes"))
+    sas = ObservationActionTransform.from_layout(
+        lay, TransformConfig(action_scale=1.0, action_mixing="axes", yaw_sideslip_gain=4.0))
+    beta_i = lay.keys["state"].index("beta")
+    state = np.zeros((2, len(lay.keys["state"])))
+    state[:, beta_i] = [0.02, -0.05]  # rad
+    obs = {"trim_action": np.zeros((2, len(sas.effectors))), "state": state}
+    u = np.array([[0.1, -0.2, 0.05], [0.0, 0.3, -0.1]])
+    diff = sas.env_action(u, obs) - plain.env_action(u, obs)
+    for i, name in enumerate(sas.effectors):
+        want = 4.0 * state[:, beta_i] if effector(name).group == "rudder" else 0.0
+        np.testing.assert_allclose(diff[:, i], want, atol=1e-6, err_msg=name)
+    # one observation as well as a batch; the clip still bounds the rudders
+    one = {"trim_action": np.zeros(len(sas.effectors)), "state": state[0] * 50.0}
+    a = sas.env_action(np.zeros(3), one)
+    assert a.shape == (len(sas.effectors),) and np.max(np.abs(a)) == pytest.approx(1.0)
+    # stored and read back with the model; a transform stored before the field reads as 0
+    back = ObservationActionTransform.from_dict(json.loads(json.dumps(sas.to_dict())))
+    assert back.config.yaw_sideslip_gain == 4.0
+    old = plain.to_dict()
+    del old["config"]["yaw_sideslip_gain"]
+    assert ObservationActionTransform.from_dict(old).config.yaw_sideslip_gain == 0.0
+    with pytest.raises(ValueError, match="needs action_mixing='axes'"):
+        TransformConfig(yaw_sideslip_gain=1.0)
+    for bad in (float("nan"), 1e3, True, "4"):
+        with pytest.raises(ValueError, match="yaw_sideslip_gain"):
+            TransformConfig(action_mixing="axes", yaw_sideslip_gain=bad)
+    without_beta = dataclasses.replace(
+        lay, keys={k: v for k, v in lay.keys.items() if k != "state"},
+        low={k: v for k, v in lay.low.items() if k != "state"},
+        high={k: v for k, v in lay.high.items() if k != "state"})
+    with pytest.raises(ValueError, match="state:beta"):
+        ObservationActionTransform(sas.channels[:0], [], [], sas.effectors,
+                                   sas.config).bind(without_beta)
+
+
 def test_scaled_keyword_is_checked():
     with pytest.raises(ValueError, match="scaled must be"):
         gym.make(RATE, scaled="yes")
@@ -200,7 +243,7 @@ def test_a_run_checkpointed_before_a_new_transform_field_resumes(tmp_path):
     run(64)
     state_file = out / "checkpoint" / "state.json"
     state = json.loads(state_file.read_text())
-    for key in ("action_mixing", "action_expo"):
+    for key in ("action_mixing", "action_expo", "yaw_sideslip_gain"):
         del state["record"]["settings"]["transform"][key]
     state_file.write_text(json.dumps(state))
     run(128)

@@ -105,6 +105,7 @@ def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
                          f"{empty} among {list(effectors)}")
     return m
 _TRIM_KEY = "trim_action"
+_STATE_KEY, _BETA_CHANNEL = "state", "beta"
 
 
 @dataclass(frozen=True)
@@ -128,6 +129,16 @@ class TransformConfig(FromDict):
             trim (slope ``action_scale * (1 - action_expo)``) and still reaches
             ``action_scale`` at full output, so that a learner can hold a hard-over surface
             without a coarse action everywhere.
+        yaw_sideslip_gain: a fixed sideslip feedback on the yaw axis, in the env's normalised
+            action (half travels of each rudder) per rad of measured sideslip (the
+            observation's ``state`` channel ``beta``): the rudders receive ``gain * beta`` on
+            top of the network's yaw output, before the clip. 0 (the default) adds nothing.
+            The sideslip-feedback "turn coordinator" of a conventional yaw stability
+            augmentation system (e.g. Stevens, Lewis & Johnson, "Aircraft Control and
+            Simulation", 3rd ed., 2016, on lateral-directional stability augmentation): it
+            leaves the learner the roll and the bank, where it otherwise has to learn to
+            coordinate rudder and ailerons before a bank reversal pays. Needs
+            ``action_mixing="axes"``; still a pure function of the observation.
     """
 
     action_offset: str = "trim"
@@ -135,6 +146,7 @@ class TransformConfig(FromDict):
     obs_clip: float = 10.0
     action_mixing: str = "none"
     action_expo: float = 0.0
+    yaw_sideslip_gain: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.action_offset, str) or self.action_offset not in _ACTION_OFFSETS:
@@ -147,6 +159,14 @@ class TransformConfig(FromDict):
         if (isinstance(expo, bool) or not isinstance(expo, int | float)
                 or not 0.0 <= expo < 1.0):
             raise ValueError(f"action_expo must be a number in [0, 1), got {expo!r}")
+        gain = self.yaw_sideslip_gain
+        if (isinstance(gain, bool) or not isinstance(gain, int | float)
+                or not math.isfinite(gain) or abs(gain) > 100.0):
+            raise ValueError(f"yaw_sideslip_gain must be a number in [-100, 100] (normalised "
+                             f"action per rad of sideslip), got {gain!r}")
+        if gain and self.action_mixing != "axes":
+            raise ValueError(f"yaw_sideslip_gain={gain!r} needs action_mixing='axes' (it adds "
+                             f"to the yaw axis), got action_mixing={self.action_mixing!r}")
         for name, value, low, high in (("action_scale", self.action_scale, 0.0, 2.0),
                                        ("obs_clip", self.obs_clip, 0.0, 1e6)):
             if (isinstance(value, bool) or not isinstance(value, int | float)
@@ -197,6 +217,7 @@ class ObservationActionTransform:
         self._groups: list[tuple[str, np.ndarray]] | None = None
         self._inv = 1.0 / self.scales
         self._mix = (axis_mixing(self.effectors) if config.action_mixing == "axes" else None)
+        self._beta_index: int | None = None
 
     # -- construction and serialisation
     @classmethod
@@ -274,6 +295,11 @@ class ObservationActionTransform:
         if order != sorted(order, key=lambda k: list(groups).index(k)):
             raise ValueError("transform channels must be grouped by observation key")
         self._groups = [(k, np.asarray(idx, dtype=np.intp)) for k, idx in groups.items()]
+        if self.config.yaw_sideslip_gain:
+            if _BETA_CHANNEL not in tuple(layout.keys.get(_STATE_KEY, ())):
+                raise ValueError(f"yaw_sideslip_gain needs the observation channel "
+                                 f"{_STATE_KEY}:{_BETA_CHANNEL}; env keys: {list(layout.keys)}")
+            self._beta_index = tuple(layout.keys[_STATE_KEY]).index(_BETA_CHANNEL)
         return self
 
     # -- spaces
@@ -330,4 +356,10 @@ class ObservationActionTransform:
         if self._mix is not None:
             u = u @ self._mix.T
         a = self.trim(obs) + float(self.config.action_scale) * u
+        gain = float(self.config.yaw_sideslip_gain)
+        if gain:
+            if self._beta_index is None:
+                raise RuntimeError("bind(layout) the transform to the env's layout first")
+            beta = np.asarray(obs[_STATE_KEY], dtype=np.float64)[..., self._beta_index]
+            a = a + (gain * beta)[..., None] * self._mix[:, 2]
         return np.clip(a, -1.0, 1.0).astype(np.float32)

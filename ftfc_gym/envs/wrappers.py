@@ -32,7 +32,8 @@ class ScaledObservationAction(gym.Wrapper):
 
     Args:
         env: an ftfc-gym env (anything whose ``unwrapped.layout`` is an observation layout).
-        action_offset, action_scale, obs_clip, action_mixing, action_expo: the
+        action_offset, action_scale, obs_clip, action_mixing, action_expo,
+            yaw_sideslip_gain: the
             :class:`TransformConfig` fields (keywords so that rl-zoo3's ``env_wrapper``
             entries can set them).
         transform: a ready transform (e.g. read from a trained model) instead of the fields.
@@ -44,6 +45,7 @@ class ScaledObservationAction(gym.Wrapper):
 
     def __init__(self, env: gym.Env, action_offset: str = "trim", action_scale: float = 0.5,
                  obs_clip: float = 10.0, action_mixing: str = "none", action_expo: float = 0.0,
+                 yaw_sideslip_gain: float = 0.0,
                  transform: ObservationActionTransform | None = None) -> None:
         super().__init__(env)
         layout = getattr(env.unwrapped, "layout", None)
@@ -52,7 +54,7 @@ class ScaledObservationAction(gym.Wrapper):
                             f"unwrapped.layout), got {type(env.unwrapped).__name__}")
         if transform is None:
             config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing,
-                                     action_expo)
+                                     action_expo, yaw_sideslip_gain)
             transform = ObservationActionTransform.from_layout(layout, config)
         self.transform = transform.bind(layout)
         self.channels = self.transform.channels
