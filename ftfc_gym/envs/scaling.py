@@ -135,10 +135,10 @@ class TransformConfig(FromDict):
             top of the network's yaw output, before the clip. 0 (the default) adds nothing.
             The sideslip-feedback "turn coordinator" of a conventional yaw stability
             augmentation system (e.g. Stevens, Lewis & Johnson, "Aircraft Control and
-            Simulation", 3rd ed., 2016, on lateral-directional stability augmentation): it
-            leaves the learner the roll and the bank, where it otherwise has to learn to
-            coordinate rudder and ailerons before a bank reversal pays. Needs
-            ``action_mixing="axes"``; still a pure function of the observation.
+            Simulation", 3rd ed., 2016, on lateral-directional stability augmentation), meant
+            to spare a learner the rudder-aileron coordination of a bank reversal (measured in
+            docs/rl-baselines.md: -10 for the 747; it did not make an attitude agent better).
+            Needs ``action_mixing="axes"``; still a pure function of the observation.
     """
 
     action_offset: str = "trim"
