@@ -32,15 +32,10 @@ from ftfc_gym.aircraft.geometry import KT
 from ftfc_gym.guidance import AttitudeToRatesConfig
 
 from .effector_limits import step_box, travel_box
+from .model_context import ModelContext
 from .ndi_mpc_config import CONTROL_DT_S, REFERENCE_TIME_CONSTANTS
-from .ndi_mpc_policy import (
-    DelegatingPolicy,
-    EffectorPlumbing,
-    ModelContext,
-    PredictorPolicy,
-    env_inputs,
-)
 from .observation import ObservationReader
+from .policy_plumbing import DelegatingPolicy, EffectorPlumbing, PredictorPolicy, env_inputs
 from .pseudo_inverse import pseudo_inverse_allocate
 from .rate_loop_settings import (
     POLICY_ACCEL_LIMIT,

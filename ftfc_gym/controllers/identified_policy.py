@@ -2,7 +2,7 @@
 
 They are ``ndi-mpc`` and ``ndi-pinv`` (:mod:`.ndi_mpc_policy`, :mod:`.baselines`) whose
 onboard model is the identified one (:mod:`.identification`): at every control step the
-controller's :class:`~.ndi_mpc_policy.ModelContext` is wrapped so that its rate model, the
+controller's :class:`~.model_context.ModelContext` is wrapped so that its rate model, the
 nominal tables with the FDI report applied, first feeds the identifier and is then returned
 with the current estimates applied. Nothing else changes (reference shaping, MPC, allocation,
 limits), so the difference to the base policy is the identification alone. Composition, not
@@ -24,14 +24,15 @@ from ftfc_gym.aircraft.onboard_model import FrozenRateModel
 
 from .baselines import NdiPinvPolicy
 from .identification import IdentificationConfig, OnlineIdentifier
-from .ndi_mpc_policy import ModelContext, NdiMpcPolicy
+from .model_context import ModelContext
+from .ndi_mpc_policy import NdiMpcPolicy
 from .observation import Measured
 
 __all__ = ["IdentifiedContext", "NdiMpcIdPolicy", "NdiPinvIdPolicy", "split_config"]
 
 
 class IdentifiedContext:
-    """A :class:`~.ndi_mpc_policy.ModelContext` whose rate model is the identified one.
+    """A :class:`~.model_context.ModelContext` whose rate model is the identified one.
 
     Args:
         base: the controller's own context (everything but :meth:`rate_model` delegates to it).

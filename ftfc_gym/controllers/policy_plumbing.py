@@ -1,0 +1,212 @@
+"""What every built-in policy shares: SB3's predictor protocol over per-environment
+controllers, and the map from a controller's deflections to the environment's action.
+
+* :class:`PredictorPolicy` runs one controller per sub-environment (a single env or a VecEnv's
+  batch) behind ``predict(observation, state=None, episode_start=None, deterministic=True)``;
+  :class:`DelegatingPolicy` is the front every built-in policy (``zero``, ``conventional``,
+  ``ndi-pinv``, ``ndi-mpc``) puts on it.
+* :class:`EffectorPlumbing` says which action effectors a controller drives
+  (:data:`CONTROLLED_GROUPS`: the paper's 11 surfaces) and maps deflections (rad) to the
+  normalised action, holding the others at their episode-start positions.
+* :func:`env_inputs` and :func:`control_dt_of` read what a policy needs from an environment.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from ftfc_gym.aircraft.effectors import Effector
+
+from .observation import layout_of
+
+__all__ = ["CONTROLLED_GROUPS", "DelegatingPolicy", "EffectorPlumbing", "PredictorPolicy",
+           "control_dt_of", "env_inputs"]
+
+CONTROLLED_GROUPS: tuple[str, ...] = ("aileron", "elevator", "stabiliser", "rudder")
+"""Effector groups the model-based controllers allocate (the paper's 11 surfaces)."""
+
+def control_dt_of(env: Any, default: float | None = None) -> float:
+    """The control step (s) of an environment: ``control_dt`` or ``dt`` of the (unwrapped)
+    env, ``metadata["control_dt"]``, or ``default``."""
+    for candidate in (env, getattr(env, "unwrapped", None)):
+        for name in ("control_dt", "dt"):
+            val = getattr(candidate, name, None)
+            if isinstance(val, (int, float)) and math.isfinite(val) and val > 0:
+                return float(val)
+        meta = getattr(candidate, "metadata", None) or {}
+        if isinstance(meta, Mapping) and isinstance(meta.get("control_dt"), (int, float)):
+            return float(meta["control_dt"])
+    get_attr = getattr(env, "get_attr", None)
+    if callable(get_attr):
+        for name in ("control_dt", "dt"):
+            try:
+                val = get_attr(name, indices=[0])[0]
+            except AttributeError:
+                continue
+            if isinstance(val, (int, float)) and val > 0:
+                return float(val)
+    if default is None:
+        raise TypeError(f"cannot find the control step of {type(env).__name__} (no control_dt "
+                        "or dt attribute); pass the sample time in the configuration")
+    return float(default)
+
+
+def env_inputs(env: Any, default_dt: float | None = None) -> tuple[Any, float, int]:
+    """``(layout, control_dt, n_action)`` of an environment, checked against its action space."""
+    layout = layout_of(env)
+    dt = control_dt_of(env, default_dt)
+    n_action = len(layout.keys["effectors"])
+    shape = getattr(getattr(env, "action_space", None), "shape", None)
+    if shape and int(np.prod(shape)) != n_action:
+        raise ValueError(f"the action space has shape {shape} but the layout lists {n_action} "
+                         "action effectors")
+    return layout, dt, n_action
+
+
+# ----------------------------------------------------------------------------------------------
+# effector plumbing shared by the policies
+class EffectorPlumbing:
+    """Which action effectors a controller drives, and the physical -> normalised action map.
+
+    Args:
+        action_effectors: the action space's effectors, in action order.
+        controlled_groups: groups the controller computes; the others are held.
+    """
+
+    def __init__(self, action_effectors: Sequence[Effector],
+                 controlled_groups: Sequence[str] = CONTROLLED_GROUPS) -> None:
+        self.action_effectors = tuple(action_effectors)
+        self.controlled = np.array([i for i, e in enumerate(self.action_effectors)
+                                    if e.group in controlled_groups], dtype=int)
+        self.engines = np.array([i for i, e in enumerate(self.action_effectors)
+                                 if e.group == "engine"], dtype=int)
+        if self.controlled.size == 0:
+            raise ValueError(f"the action space has none of the groups {list(controlled_groups)}"
+                             f"; its effectors: {[e.name for e in self.action_effectors]}")
+        self.controlled_effectors = tuple(self.action_effectors[i] for i in self.controlled)
+        lo = np.array([e.min_value for e in self.action_effectors])
+        hi = np.array([e.max_value for e in self.action_effectors])
+        self._mid = 0.5 * (hi + lo)
+        self._inv_half = 2.0 / (hi - lo)
+        self.hold = np.zeros(len(self.action_effectors))
+        self._action = np.zeros(len(self.action_effectors), dtype=np.float32)
+
+    def start_episode(self, action_positions: np.ndarray) -> None:
+        """Hold the non-controlled effectors at these (episode-start) positions."""
+        self.hold[:] = action_positions
+
+    def action(self, u_controlled: np.ndarray, throttle: float | None = None) -> np.ndarray:
+        """Normalised action (float32, in [-1, 1]) for physical ``u_controlled`` (rad)."""
+        phys = self.hold.copy()
+        phys[self.controlled] = u_controlled
+        if throttle is not None and self.engines.size:
+            phys[self.engines] = throttle
+        a = self._action
+        np.clip((phys - self._mid) * self._inv_half, -1.0, 1.0, out=a)
+        return a.copy()
+
+
+class _Controller(Protocol):
+    """One sub-environment's controller."""
+
+    def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray: ...
+
+
+# ----------------------------------------------------------------------------------------------
+class PredictorPolicy:
+    """SB3's predictor protocol over one controller per sub-environment.
+
+    Args:
+        factory: builds a fresh controller (called once per sub-environment, lazily).
+        action_size: length of the action vector.
+        name: registry name, for messages.
+    """
+
+    def __init__(self, factory: Callable[[], _Controller], action_size: int, name: str) -> None:
+        self._factory = factory
+        self.action_size = int(action_size)
+        self.name = name
+        self._controllers: list[_Controller] = []
+        self._pending_start: list[bool] = []
+
+    def reset(self) -> None:
+        """Start new episodes: the next ``predict`` re-initialises every controller."""
+        self._pending_start = [True] * len(self._controllers)
+
+    @property
+    def controllers(self) -> list[_Controller]:
+        """The per-sub-environment controllers created so far."""
+        return self._controllers
+
+    def _ensure(self, n: int) -> None:
+        while len(self._controllers) < n:
+            self._controllers.append(self._factory())
+            self._pending_start.append(True)
+
+    def predict(self, observation: Mapping[str, np.ndarray], state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True,
+                ) -> tuple[np.ndarray, Any]:
+        """Actions for an observation dict (unbatched, or batched with a leading env axis).
+
+        Returns ``(action, state)``: float32 actions of shape (m,) or (n_envs, m), and the
+        ``state`` passed in (these controllers keep their own state). ``episode_start`` (bool
+        per env) re-initialises the controllers of the envs that have just been reset.
+        """
+        if not isinstance(observation, Mapping) or "state" not in observation:
+            raise TypeError(f"{self.name} expects a dict observation of the ftfc-gym layout")
+        batched = np.ndim(observation["state"]) == 2
+        n = int(np.shape(observation["state"])[0]) if batched else 1
+        self._ensure(n)
+        starts = np.array(self._pending_start[:n], dtype=bool)
+        if episode_start is not None:
+            es = np.asarray(episode_start, dtype=bool).reshape(-1)
+            starts |= np.repeat(es, n) if es.size == 1 else es[:n]
+        if not batched:
+            action = self._controllers[0].act(observation, bool(starts[0]))
+            self._pending_start[0] = False
+            return action, state
+        out = np.empty((n, self.action_size), dtype=np.float32)
+        for i in range(n):
+            obs_i = {k: v[i] for k, v in observation.items()}
+            out[i] = self._controllers[i].act(obs_i, bool(starts[i]))
+            self._pending_start[i] = False
+        return out, state
+
+
+class DelegatingPolicy:
+    """SB3's predictor protocol (``predict``, ``reset``) forwarded to a :class:`PredictorPolicy`;
+    every built-in policy is one of these around its own per-episode controller."""
+
+    _predictor: PredictorPolicy
+
+    def reset(self) -> None:
+        """Start new episodes at the next ``predict``."""
+        self._predictor.reset()
+
+    def predict(self, observation: Mapping[str, np.ndarray], state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True,
+                ) -> tuple[np.ndarray, Any]:
+        """SB3's predictor protocol (see :meth:`PredictorPolicy.predict`)."""
+        return self._predictor.predict(observation, state, episode_start, deterministic)
+
+    @property
+    def controllers(self) -> list[Any]:
+        """Per-sub-environment controllers created so far."""
+        return self._predictor.controllers
+
+    @property
+    def sanitised(self) -> dict[str, int]:
+        """Observation values the controllers' readers replaced since this policy was built
+        (non-finite or implausible reads, see :attr:`.observation.ObservationReader.sanitised`):
+        channel name -> number of reads, summed over sub-environments."""
+        total: dict[str, int] = {}
+        readers = {id(r): r for c in self.controllers
+                   if (r := getattr(c, "reader", None)) is not None}
+        for reader in readers.values():
+            for name, n in reader.sanitised.items():
+                total[name] = total.get(name, 0) + n
+        return dict(sorted(total.items()))
