@@ -105,7 +105,7 @@ def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
                          f"{empty} among {list(effectors)}")
     return m
 _TRIM_KEY = "trim_action"
-_STATE_KEY, _BETA_CHANNEL = "state", "beta"
+_SIDESLIP_CHANNEL = "beta"
 
 
 @dataclass(frozen=True)
@@ -161,7 +161,7 @@ class TransformConfig(FromDict):
             raise ValueError(f"action_expo must be a number in [0, 1), got {expo!r}")
         gain = self.yaw_sideslip_gain
         if (isinstance(gain, bool) or not isinstance(gain, int | float)
-                or not math.isfinite(gain) or abs(gain) > 100.0):
+                or not -100.0 <= gain <= 100.0):  # NaN fails the comparison too
             raise ValueError(f"yaw_sideslip_gain must be a number in [-100, 100] (normalised "
                              f"action per rad of sideslip), got {gain!r}")
         if gain and self.action_mixing != "axes":
@@ -217,7 +217,7 @@ class ObservationActionTransform:
         self._groups: list[tuple[str, np.ndarray]] | None = None
         self._inv = 1.0 / self.scales
         self._mix = (axis_mixing(self.effectors) if config.action_mixing == "axes" else None)
-        self._beta_index: int | None = None
+        self._sideslip: tuple[str, int, np.ndarray] | None = None  # key, index, rudder column
 
     # -- construction and serialisation
     @classmethod
@@ -295,11 +295,16 @@ class ObservationActionTransform:
         if order != sorted(order, key=lambda k: list(groups).index(k)):
             raise ValueError("transform channels must be grouped by observation key")
         self._groups = [(k, np.asarray(idx, dtype=np.intp)) for k, idx in groups.items()]
-        if self.config.yaw_sideslip_gain:
-            if _BETA_CHANNEL not in tuple(layout.keys.get(_STATE_KEY, ())):
+        gain = float(self.config.yaw_sideslip_gain)
+        if gain:
+            try:
+                key, index = layout.locate(_SIDESLIP_CHANNEL)
+            except KeyError:
                 raise ValueError(f"yaw_sideslip_gain needs the observation channel "
-                                 f"{_STATE_KEY}:{_BETA_CHANNEL}; env keys: {list(layout.keys)}")
-            self._beta_index = tuple(layout.keys[_STATE_KEY]).index(_BETA_CHANNEL)
+                                 f"state:{_SIDESLIP_CHANNEL}; env keys: "
+                                 f"{list(layout.keys)}") from None
+            assert self._mix is not None  # the config allows the gain only with "axes"
+            self._sideslip = (key, index, gain * self._mix[:, AXES.index("yaw")])
         return self
 
     # -- spaces
@@ -356,10 +361,10 @@ class ObservationActionTransform:
         if self._mix is not None:
             u = u @ self._mix.T
         a = self.trim(obs) + float(self.config.action_scale) * u
-        gain = float(self.config.yaw_sideslip_gain)
-        if gain:
-            if self._beta_index is None:
+        if self.config.yaw_sideslip_gain:
+            if self._sideslip is None:
                 raise RuntimeError("bind(layout) the transform to the env's layout first")
-            beta = np.asarray(obs[_STATE_KEY], dtype=np.float64)[..., self._beta_index]
-            a = a + (gain * beta)[..., None] * self._mix[:, 2]
+            key, index, column = self._sideslip
+            beta = np.asarray(obs[key], dtype=np.float64)[..., index]
+            a = a + beta[..., None] * column
         return np.clip(a, -1.0, 1.0).astype(np.float32)
