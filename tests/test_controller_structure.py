@@ -28,10 +28,12 @@ def test_shared_policy_parts_are_defined_where_their_names_say():
     from ftfc_gym.controllers import model_context, ndi_mpc_policy, policy_plumbing
 
     for name in ("PredictorPolicy", "DelegatingPolicy", "EffectorPlumbing", "env_inputs",
+                 "control_dt_of"):
+        assert getattr(policy_plumbing, name).__module__ == policy_plumbing.__name__
+    for name in ("PredictorPolicy", "DelegatingPolicy", "EffectorPlumbing", "env_inputs",
                  "control_dt_of", "CONTROLLED_GROUPS"):
-        obj = getattr(policy_plumbing, name)
-        assert getattr(obj, "__module__", policy_plumbing.__name__) == policy_plumbing.__name__
-        assert getattr(ndi_mpc_policy, name) is obj  # still importable from the old place
+        # still importable from the old place
+        assert getattr(ndi_mpc_policy, name) is getattr(policy_plumbing, name)
     assert model_context.ModelContext.__module__ == model_context.__name__
     assert ndi_mpc_policy.ModelContext is model_context.ModelContext
     assert "ModelContext" not in {n.name for n in ast.walk(ast.parse(

@@ -19,6 +19,7 @@ from .policy_plumbing import EffectorPlumbing
 
 __all__ = ["ModelContext"]
 
+
 class ModelContext:
     """What a model-based controller knows at a sample: the decoded measurement, the FDI report,
     the effector limits and the onboard rate model (shared by ``ndi-mpc``, ``ndi-pinv`` and the

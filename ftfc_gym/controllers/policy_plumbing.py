@@ -29,6 +29,7 @@ __all__ = ["CONTROLLED_GROUPS", "DelegatingPolicy", "EffectorPlumbing", "Predict
 CONTROLLED_GROUPS: tuple[str, ...] = ("aileron", "elevator", "stabiliser", "rudder")
 """Effector groups the model-based controllers allocate (the paper's 11 surfaces)."""
 
+
 def control_dt_of(env: Any, default: float | None = None) -> float:
     """The control step (s) of an environment: ``control_dt`` or ``dt`` of the (unwrapped)
     env, ``metadata["control_dt"]``, or ``default``."""
@@ -67,8 +68,6 @@ def env_inputs(env: Any, default_dt: float | None = None) -> tuple[Any, float, i
     return layout, dt, n_action
 
 
-# ----------------------------------------------------------------------------------------------
-# effector plumbing shared by the policies
 class EffectorPlumbing:
     """Which action effectors a controller drives, and the physical -> normalised action map.
 
@@ -116,7 +115,6 @@ class _Controller(Protocol):
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray: ...
 
 
-# ----------------------------------------------------------------------------------------------
 class PredictorPolicy:
     """SB3's predictor protocol over one controller per sub-environment.
 
