@@ -130,3 +130,18 @@ def test_a_worker_ignores_ctrl_c_from_its_first_instruction():
         assert worker.proc.is_alive()
     finally:
         worker.stop()
+
+
+def test_a_ctrl_c_while_a_worker_starts_still_stops_the_campaign():
+    """Regression: the parent ignored SIGINT while it started a worker, so a Ctrl-C that
+    arrived then was lost and the campaign flew on."""
+    from ftfc_gym.evaluation import backends
+
+    class _SignalledWhileStarting:
+        def start(self) -> None:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+
+    with pytest.raises(KeyboardInterrupt):
+        backends._start_ignoring_sigint(_SignalledWhileStarting())
+        time.sleep(0.5)  # the interrupt is raised here at the latest

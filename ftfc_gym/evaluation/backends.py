@@ -36,6 +36,7 @@ import time
 import traceback
 import warnings
 from collections.abc import Callable, Sequence
+from multiprocessing import resource_tracker
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
@@ -132,8 +133,12 @@ def _die_with_parent(parent_pid: int) -> None:
 
 
 def _worker_main(conn: Connection, sys_path: Sequence[str], parent_pid: int = 0) -> None:
-    # The parent owns Ctrl-C: it stops the workers and keeps what has finished.
+    # The parent owns Ctrl-C: it stops the workers and keeps what has finished. The worker
+    # starts with SIGINT blocked (see _start_ignoring_sigint): ignoring it discards one sent
+    # while the interpreter imported, then it may be unblocked.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     if parent_pid:
         _die_with_parent(parent_pid)
     _extend_sys_path(sys_path)
@@ -154,19 +159,26 @@ def _worker_main(conn: Connection, sys_path: Sequence[str], parent_pid: int = 0)
 
 
 def _start_ignoring_sigint(proc: Any) -> None:
-    """Start ``proc`` with SIGINT ignored from its first instruction: a spawned interpreter
-    whose SIGINT disposition is ignored at startup keeps it ignored, so a Ctrl-C sent to the
-    process group while the worker still imports (before :func:`_worker_main` runs) cannot end
-    it with a traceback; the parent owns Ctrl-C. Only the main thread may change the handler,
-    so elsewhere the worker starts as it is."""
-    if threading.current_thread() is not threading.main_thread():
+    """Start ``proc`` so that a Ctrl-C cannot end it before :func:`_worker_main` ignores
+    SIGINT, and so that the parent loses no Ctrl-C meanwhile. SIGINT is blocked in this
+    thread across ``proc.start()``: the spawned interpreter inherits the mask, so a SIGINT sent
+    to the process group while it still imports stays pending until :func:`_worker_main`
+    ignores SIGINT (which discards it) and unblocks it; the parent's own SIGINT is delivered
+    when the mask is restored (or at once, to another thread), so the parent still stops. The
+    parent owns Ctrl-C. Only the main thread gets SIGINT handlers, so elsewhere the worker
+    starts as it is."""
+    if (threading.current_thread() is not threading.main_thread()
+            or not hasattr(signal, "pthread_sigmask")):
         proc.start()
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Starting the resource tracker unblocks SIGINT in this thread (the standard library
+    # blocks and then unblocks it around its own spawn), so start it before the mask is set.
+    resource_tracker.ensure_running()
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         proc.start()
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 class _Worker:
