@@ -299,3 +299,23 @@ def test_a_rate_limit_moving_a_little_keeps_the_plan(limits):
                              0.5 * lim.rate_decr, limits.effectiveness, limits.available)
     _, d = core.step(model, x, STEP, u, derated)
     assert d.limits_changed
+
+
+def test_actuator_lag_stays_feasible_when_noise_puts_a_pinned_surface_off_its_pin(limits):
+    """Regression: with the actuator lag in the QP, the first sample's reach was taken from the
+    measured position; sensor noise put a locked surface's reading off its pin, the first
+    sample's box followed it, and the later samples' lag rows (``u_j = (1 - a) u_{j-1}`` on a
+    pin) made the QP primal infeasible: half of all samples fell back to the short horizon."""
+    core = _core(limits, actuator_lag_s=0.15)
+    model = synthetic_747_rate_model()
+    locked = limits.with_fdi(lock={0: 0.0, 3: 0.0})  # the outboard ailerons, faired
+    x, u = np.zeros(3), np.zeros(11)
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        measured = u + rng.normal(0.0, 1e-3, 11)  # position transducer noise, rad
+        measured[[0, 3]] = [1.5e-3, -1.5e-3]      # the faired surfaces read off their pin
+        u_cmd, d = core.step(model, x, STEP, measured, locked)
+        assert d.status == "solved" and d.fallback == "none", (d.status, d.fallback)
+        assert u_cmd[0] == 0.0 and u_cmd[3] == 0.0  # a command onto the pin, not off it
+        u = core.predicted_position.copy()
+        x = model.step(x, u, DT, substeps=1)

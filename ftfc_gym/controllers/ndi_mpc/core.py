@@ -313,9 +313,14 @@ class NdiMpcCore:
         if self._lag is None:
             box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, dt)
         else:  # the positions a command inside the travel reaches through the lag
+            # from the position taken inside the travel (and onto a pin): a surface cannot be
+            # outside it, so a measured position there is sensor noise, and a lag reach from
+            # it left the first sample's box off the pin of a locked or stuck surface, which
+            # the later samples' lag rows made infeasible (half of all samples with noise)
             a = self._lag
-            reach_lo = u_prev + a * (lo - u_prev)
-            reach_hi = u_prev + a * (hi - u_prev)
+            lag_from = np.clip(u_prev, lo, hi)
+            reach_lo = lag_from + a * (lo - lag_from)
+            reach_hi = lag_from + a * (hi - lag_from)
             box = step_box(np.clip(lo, reach_lo, reach_hi), np.clip(hi, reach_lo, reach_hi),
                            limits.rate_incr, limits.rate_decr, u_prev, dt)
 
@@ -384,6 +389,7 @@ class NdiMpcCore:
         )
         if self._lag_inv is not None and self._lag_on is not None:
             self.predicted_position = u_cmd
-            command = np.clip(u_prev + (u_cmd - u_prev) * self._lag_inv, lo, hi)
+            lag_from = np.clip(u_prev, lo, hi)
+            command = np.clip(lag_from + (u_cmd - lag_from) * self._lag_inv, lo, hi)
             return np.where(self._lag_on, command, u_cmd), diag
         return u_cmd, diag
