@@ -523,3 +523,58 @@ def test_rl_zoo3_normalized_checkpoints_are_refused(sac_run, tmp_path):
     (run / "vecnormalize.pkl").write_bytes(b"stats")
     with pytest.raises(CheckpointError, match="normalize: true"):
         check_policy_spec(f"sac:{run / 'model.zip'}")
+
+
+def test_roll_axis_drives_ailerons_and_spoilers_the_same_way():
+    """The flight spoilers are on the roll axis with the sign that rolls the aircraft the way
+    the ailerons do (measured on the plant, not assumed), one wing's panels at a time."""
+    from ftfc_gym.aircraft.effectors import effector
+
+    env = gym.make(RATE, scenario="nominal", scaled={"action_scale": 0.3,
+                                                    "action_mixing": "axes"})
+    try:
+        t = env.get_wrapper_attr("transform")
+        raw = env.unwrapped
+        groups = [effector(n).group for n in t.effectors]
+        assert "spoiler" in groups
+        roll_rate = {}
+        for only in ("aileron", "spoiler"):
+            env.reset(seed=0)
+            trim = raw.trim_action()
+            a = t.env_action(np.array([1.0, 0.0, 0.0]),
+                             {"trim_action": trim, "last_action": trim})
+            raised = {effector(n).side for n, g, x, x0 in zip(t.effectors, groups, a, trim,
+                                                              strict=True)
+                      if g == "spoiler" and x > x0}
+            assert raised == {-1}  # one wing's spoilers, the other's stay retracted
+            a = np.where([g in ("aileron", "spoiler") and g != only for g in groups], trim, a)
+            for _ in range(25):
+                obs, *_ = raw.step(a)
+            roll_rate[only] = float(obs["state"][0])
+        assert roll_rate["aileron"] < -1e-3 and roll_rate["spoiler"] < -1e-3, roll_rate
+    finally:
+        env.close()
+
+
+def test_previous_offset_integrates_the_network_output_as_a_rate():
+    from ftfc_gym.envs.layout import observation_layout
+
+    lay = observation_layout("attitude")
+    t = ObservationActionTransform.from_layout(
+        lay, TransformConfig(action_offset="previous", action_scale=0.04))
+    n = len(t.effectors)
+    trim = np.linspace(-0.5, 0.5, n)
+    obs = {"trim_action": trim, "last_action": trim.copy()}
+    u = np.full(n, 0.5)
+    for _ in range(10):  # the previous action is the observation's, so nothing is stored
+        obs["last_action"] = t.env_action(u, obs)
+    np.testing.assert_allclose(obs["last_action"], np.clip(trim + 10 * 0.04 * 0.5, -1, 1),
+                               atol=1e-5)
+    for _ in range(100):  # it stops at the end of travel and comes straight back from it
+        obs["last_action"] = t.env_action(np.ones(n), obs)
+    np.testing.assert_allclose(obs["last_action"], 1.0)
+    back = t.env_action(-np.ones(n), obs)
+    np.testing.assert_allclose(back, 1.0 - 0.04, atol=1e-6)
+    assert ObservationActionTransform.from_dict(t.to_dict()).config.action_offset == "previous"
+    with pytest.raises(ValueError, match="previous"):
+        TransformConfig(action_offset="rate")

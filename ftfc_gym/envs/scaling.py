@@ -16,8 +16,12 @@ the documented observation layout (:mod:`ftfc_gym.envs.layout`) and a :class:`Tr
   or with ``action_mixing="axes"`` one per axis, mapped to the effectors by
   :func:`axis_mixing`); the env receives ``clip(trim + action_scale * u, -1, 1)``, where
   ``trim`` is the observation's ``trim_action`` key (the episode's trim action, which the env
-  publishes every step). Nothing is remembered between steps, so a policy built on the
-  transform is a pure function of the observation and works under any evaluation loop.
+  publishes every step). With ``action_offset="previous"`` the offset is the observation's
+  ``last_action`` key instead (the action of the step before): the network commands a change
+  per control step, a surface rate, which the env integrates into the deflection command, as in
+  Dally & van Kampen (2022). Nothing is remembered between steps (the previous action is in
+  the observation), so a policy built on the transform is a pure function of the observation
+  and works under any evaluation loop.
 
 The public wrapper :class:`ftfc_gym.envs.wrappers.ScaledObservationAction` applies it to an env
 (``gym.make(ID, scaled=True)`` does the same); a trained model stores :meth:`to_dict` so that
@@ -73,22 +77,25 @@ CHANNEL_SCALING: Mapping[str, tuple[float, float]] = {
 DROPPED_CHANNELS: frozenset[str] = frozenset(
     {"psi", "north", "east", "altitude_agl", "target/heading"})
 
-_ACTION_OFFSETS = ("trim", "none")
+_ACTION_OFFSETS = ("trim", "none", "previous")
 _MIXINGS = ("none", "axes")
 AXES: tuple[str, ...] = ("roll", "pitch", "yaw")
 """The network outputs of ``action_mixing="axes"``, in order."""
-_AXIS_OF_GROUP = {"aileron": 0, "elevator": 1, "stabiliser": 1, "rudder": 2}
+_AXIS_OF_GROUP = {"aileron": 0, "spoiler": 0, "elevator": 1, "stabiliser": 1, "rudder": 2}
 
 
 def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
     """The ``(n_effectors, 3)`` matrix from (roll, pitch, yaw) network outputs to effectors.
 
-    Ailerons follow roll, with opposite signs on the two wings (``side``); elevators and the
-    stabiliser follow pitch (the stabiliser at its own, much lower, rate limit: it is the only
-    pitch effector left when the elevators float); rudders follow yaw; every other effector
-    (spoilers, flaps, engines) gets zero and stays at its offset, the trim. Each row has at
-    most one non-zero entry, of magnitude one, so an axis output of 1 moves each of its
-    surfaces by ``action_scale`` of its half travel.
+    Ailerons follow roll, with opposite signs on the two wings (``side``); the flight
+    spoilers follow roll too, on the wing whose aileron goes trailing edge up (the 747's wheel
+    drives both; a spoiler moves only up from its retracted trim, so the other wing's panels
+    stay retracted at the clip of :meth:`ObservationActionTransform.env_action`); elevators and
+    the stabiliser follow pitch (the stabiliser at its own, much lower, rate limit: it is the
+    only pitch effector left when the elevators float); rudders follow yaw; every other
+    effector (flaps, engines) gets zero and stays at its offset. Each row has at most one
+    non-zero entry, of magnitude one, so an axis output of 1 moves each of its surfaces by
+    ``action_scale`` of its half travel.
 
     Raises:
         ValueError: an axis has no effector in ``effectors``.
@@ -100,13 +107,16 @@ def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
         e = effector(name)
         axis = _AXIS_OF_GROUP.get(e.group)
         if axis is not None:
-            m[i, axis] = float(e.side) if e.group == "aileron" else 1.0
+            # a positive roll output puts the right aileron trailing edge down and raises
+            # the left wing's spoilers: both lower the left wing (sign measured in tests)
+            m[i, axis] = {"aileron": float(e.side), "spoiler": -float(e.side)}.get(e.group, 1.0)
     empty = [AXES[j] for j in range(len(AXES)) if not np.any(m[:, j])]
     if empty:
         raise ValueError(f"action_mixing='axes' needs effectors on every axis; none drive "
                          f"{empty} among {list(effectors)}")
     return m
 _TRIM_KEY = "trim_action"
+_PREVIOUS_KEY = "last_action"
 _SIDESLIP_CHANNEL = "beta"
 
 
@@ -116,7 +126,12 @@ class TransformConfig(FromDict):
 
     Attributes:
         action_offset: ``"trim"``: env action = trim + ``action_scale`` * network output;
-            ``"none"``: env action = ``action_scale`` * network output.
+            ``"none"``: env action = ``action_scale`` * network output; ``"previous"``: env
+            action = the previous step's action (the observation's ``last_action``, the
+            trim at reset) + ``action_scale`` * network output, an incremental or rate action
+            (``action_scale`` is then the largest change per control step: 0.04 of a half
+            travel per 0.02-s step is 2 half travels per second, about the 747 surfaces' rate
+            limits).
         action_scale: the network's authority, as a fraction of each effector's half travel
             (the env's normalised action units); in (0, 2].
         obs_clip: scaled observations are clipped to ``[-obs_clip, obs_clip]`` (> 0).
@@ -352,9 +367,12 @@ class ObservationActionTransform:
 
     def trim(self, obs: Mapping[str, Any]) -> np.ndarray:
         """The action offset: the observation's ``trim_action`` (zeros for
-        ``action_offset="none"``)."""
+        ``action_offset="none"``, its ``last_action`` for ``"previous"``)."""
+        offset = self.config.action_offset
+        if offset == "previous":
+            return np.asarray(obs[_PREVIOUS_KEY], dtype=np.float64)
         t = np.asarray(obs[_TRIM_KEY], dtype=np.float64)
-        return np.zeros_like(t) if self.config.action_offset == "none" else t
+        return np.zeros_like(t) if offset == "none" else t
 
     def env_action(self, network_action: Any, obs: Mapping[str, Any]) -> np.ndarray:
         """The env's normalised action for the network's output in [-1, 1], given the

@@ -6,8 +6,10 @@ with ``python -m rl_zoo3.train ... -conf <file>``. Keys that are not keyword arg
 algorithm class (rl-zoo3's special keys): ``n_timesteps``, ``policy``, ``n_envs``,
 ``env_wrapper`` (here always :class:`~ftfc_gym.envs.wrappers.ScaledObservationAction`, whose
 keywords become the :class:`~ftfc_gym.envs.scaling.TransformConfig`) and ``normalize`` (must be
-false: the wrapper's fixed scaling replaces running statistics). ``learning_rate`` and
-``clip_range`` may be rl-zoo3's linear schedule ``"lin_<initial>"``
+false: the wrapper's fixed scaling replaces running statistics); and ftfc-gym's own ``caps``
+(the CAPS smoothness regulariser, :mod:`ftfc_gym.training.caps`; SBX SAC only, and not a key
+rl-zoo3 knows, so it is given as an override rather than written in the shipped files).
+``learning_rate`` and ``clip_range`` may be rl-zoo3's linear schedule ``"lin_<initial>"``
 (:mod:`ftfc_gym.training.schedules`); the settings keep the string.
 """
 
@@ -21,6 +23,7 @@ from typing import Any
 
 from ftfc_gym.controllers.rl.policy import ALGORITHMS, algorithm_class
 from ftfc_gym.envs.scaling import TransformConfig
+from ftfc_gym.training.caps import CapsConfig
 from ftfc_gym.training.hyperparam_checks import check_hyperparams
 
 __all__ = ["HYPERPARAMS_DIR", "WRAPPER_NAME", "TrainingSettings", "hyperparams_file",
@@ -32,7 +35,7 @@ HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 WRAPPER_NAME = "ftfc_gym.envs.wrappers.ScaledObservationAction"
 """The ``env_wrapper`` every entry names."""
 
-_SPECIAL = ("n_timesteps", "policy", "n_envs", "env_wrapper", "normalize")
+_SPECIAL = ("n_timesteps", "policy", "n_envs", "env_wrapper", "normalize", "caps")
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,7 @@ class TrainingSettings:
         transform: the wrapper's scaling and action mapping.
         kwargs: keyword arguments of the algorithm class.
         source: the file it came from.
+        caps: the CAPS smoothness regulariser of the actor, or ``None`` (off).
     """
 
     algorithm: str
@@ -58,13 +62,15 @@ class TrainingSettings:
     transform: TransformConfig
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    caps: CapsConfig | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (for records and model cards)."""
         return {"algorithm": self.algorithm, "env_id": self.env_id,
                 "n_timesteps": self.n_timesteps, "policy": self.policy, "n_envs": self.n_envs,
                 "transform": self.transform.to_dict(), "kwargs": dict(self.kwargs),
-                "source": self.source}
+                "source": self.source,
+                "caps": None if self.caps is None else self.caps.to_dict()}
 
 
 def hyperparams_file(algorithm: str) -> Path:
@@ -149,8 +155,14 @@ def load_settings(algorithm: str, env_id: str, backend: str = "sbx",
                 or int(value) != value:
             raise ValueError(f"{where}: {name} must be an integer >= 1, got {value!r}")
     policy = str(entry.get("policy", "MlpPolicy"))
+    caps = None
+    if entry.get("caps") is not None:
+        caps = CapsConfig.from_value(entry["caps"], where)
+        if (algorithm, backend) != ("sac", "sbx"):
+            raise ValueError(f"{where}: caps is available for algorithm 'sac' on backend "
+                             f"'sbx', got {algorithm!r} on {backend!r}")
     return TrainingSettings(algorithm, env_id, int(n_timesteps), policy, int(n_envs), transform,
-                            kwargs, settings_source(path))
+                            kwargs, settings_source(path), caps)
 
 
 def settings_source(path: str | Path) -> str:

@@ -51,6 +51,7 @@ import numpy as np
 from ftfc_gym.controllers.rl.policy import ALGORITHMS, BACKENDS, algorithm_class
 from ftfc_gym.envs.scaling import ObservationActionTransform
 from ftfc_gym.evaluation.provenance import cpu_model, git_revision, machine
+from ftfc_gym.training.caps import caps_algorithm
 from ftfc_gym.training.hyperparams import TrainingSettings, load_settings
 from ftfc_gym.training.model_files import (
     STATE_FILE,
@@ -421,7 +422,8 @@ class TrainingRun:
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         plan, c = self.plan, self.config
-        cls = algorithm_class(c.algo, c.backend)
+        cls = (algorithm_class(c.algo, c.backend) if plan.settings.caps is None
+               else caps_algorithm(c.algo, c.backend, plan.settings.caps))
         set_random_seed(plan.segment_seed)
         (plan.out / "monitor").mkdir(exist_ok=True)
         venv = DummyVecEnv([self._env_factory(i) for i in range(plan.settings.n_envs)])
