@@ -1,15 +1,25 @@
 """The trim-based feasibility analysis: a healthy aircraft trims with margins, a stuck surface
-is held where it jammed, both rudders hard over cannot be trimmed out, and the reconstructed
-El Al damage needs far more lateral control at the approach than the undamaged aircraft."""
+is held where it jammed, both rudders hard over cannot be trimmed out, the reconstructed El Al
+damage needs far more lateral control at the approach than the undamaged aircraft, and the
+trim in place balances the damage the fault layer has applied (the damaged episode start)."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
+from ftfc_gym.aircraft.effectors import ENGINE_NAMES, PAPER_SURFACES
+from ftfc_gym.aircraft.fault_layer import FaultLayer
 from ftfc_gym.aircraft.faults import RudderHardover, SurfaceStuck, el_al_1862
-from ftfc_gym.aircraft.feasibility import AXES, FeasibilityConfig, analyse, effector_plan
+from ftfc_gym.aircraft.feasibility import (
+    AXES,
+    FeasibilityConfig,
+    analyse,
+    effector_plan,
+    trim_in_place,
+)
 from ftfc_gym.aircraft.plant import Plant
 from ftfc_gym.envs.scenarios import el_al_approach_condition
 
@@ -87,10 +97,31 @@ APPROACH_KTS = 260.0
 
 
 def test_effectors_a_policy_does_not_command_stay_at_their_onset_positions(plant):
-    from ftfc_gym.aircraft.effectors import ENGINE_NAMES, PAPER_SURFACES
-
     r = analyse("FC5", None, plant=plant, controlled=(*PAPER_SURFACES, *ENGINE_NAMES))
     assert r.feasible, r.reason
     assert not any(n.startswith("spoiler") for n in r.free)
     assert all(r.positions[f"spoiler_{k}"] == 0.0 for k in range(1, 13))
     assert set(r.free) <= {*PAPER_SURFACES, *ENGINE_NAMES}
+
+
+def test_a_trim_in_place_balances_the_damage_the_fault_layer_has_applied(plant):
+    faults = el_al_1862(0.0)
+    healthy = plant.trim(el_al_approach_condition(vcas_kts=APPROACH_KTS))
+    layer = FaultLayer(plant, faults)
+    layer.reset(healthy.engines_running)
+    layer.apply(0.0, healthy.positions)  # the separation, the damage, systems 3 and 4
+    try:
+        r, trim = trim_in_place(plant, faults, healthy, common_throttle=True)
+        assert r.feasible and trim.converged, r.reason
+        assert r.throttles[0] == r.throttles[1] > 0.0 == r.throttles[2] == r.throttles[3]
+        assert trim.engines_running == (True, True, False, False)
+        assert trim.throttle == pytest.approx(r.throttles[0])
+        assert r.deflection_deg(ROLL_SURFACES) > 5.0  # it holds the damage's rolling moment
+        acc = plant.accelerations_at(trim.positions)  # the plant is left at that trim
+        assert float(np.max(np.abs(acc[3:]))) < 1e-3
+        own = trim_in_place(plant, faults, healthy,
+                            controlled=(*PAPER_SURFACES, *ENGINE_NAMES))[0]
+        assert all(own.positions[f"spoiler_{k}"] == 0.0 for k in range(1, 13))
+        assert own.throttles[0] != own.throttles[1]  # each engine its own throttle
+    finally:
+        layer.clear()

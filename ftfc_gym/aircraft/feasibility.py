@@ -40,6 +40,11 @@ trim positions to either end of their travel, all in the same sense. The margin 
 headroom over the mean of the two: 1 when the trim sits in the middle of the attainable set,
 0 when it uses all of it one way. Engines count for the trim but not for the margins (their
 spool-up is too slow for manoeuvring).
+
+The damaged episode start (``Scenario.start="trimmed-damaged"``) uses the same problem through
+:func:`trim_in_place`: on a plant whose faults the fault layer has already applied, with the
+effectors the episode commands (and, under an autothrottle, one common throttle), leaving the
+plant at the solution: the trim, or where none exists the least-residual state.
 """
 
 from __future__ import annotations
@@ -78,13 +83,13 @@ from ftfc_gym.aircraft.geometry import FT
 from ftfc_gym.aircraft.hinge_float import float_ratio, float_surface
 from ftfc_gym.aircraft.rudder_ratio import rudder_travel_limits
 from ftfc_gym.aircraft.stall import stall_alpha_rad
-from ftfc_gym.aircraft.trim import initialise
+from ftfc_gym.aircraft.trim import TrimResult, initialise
 
 if TYPE_CHECKING:
     from ftfc_gym.aircraft.plant import Plant
 
 __all__ = ["AXES", "AxisMargin", "EffectorPlan", "FeasibilityConfig", "FeasibilityResult",
-           "analyse", "effector_plan", "lowest_trimmable_speed"]
+           "analyse", "effector_plan", "lowest_trimmable_speed", "trim_in_place"]
 
 AXES: tuple[str, ...] = ("roll", "pitch", "yaw")
 _ACC = ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2",
@@ -391,26 +396,29 @@ class _Problem:
 
     def __init__(self, plant: Plant, fc: FlightCondition, plan: EffectorPlan, phi: float,
                  config: FeasibilityConfig, free_gamma: bool = False,
-                 el_al_damage: ElAlDamage = EL_AL_DAMAGE):
+                 el_al_damage: ElAlDamage = EL_AL_DAMAGE, common_throttle: bool = False):
         self.plant, self.fc, self.plan, self.phi, self.config = plant, fc, plan, phi, config
         self.el_al_damage = el_al_damage
         self.running = plan.running_engines()
         self.surfaces = [n for n in plan.free() if _effector(n).is_surface]
         self.engines = [f"engine_{k}" for k in range(1, 5) if self.running[k - 1]]
+        # one throttle unknown for every running engine (an autothrottle's), or one each
+        self.common_throttle = bool(common_throttle) and bool(self.engines)
+        throttles = ["throttle"] if self.common_throttle else self.engines
         self.free_gamma = free_gamma
         alpha_max = stall_alpha_rad(fc.flap_deg)
         if free_gamma:  # the flight path is an unknown, in the conditions' range
-            self.names = ["alpha", "beta", "gamma", *self.engines, *self.surfaces]
+            self.names = ["alpha", "beta", "gamma", *throttles, *self.surfaces]
             lo = [-5.0 * _DEG, -config.beta_max_rad, _GAMMA_RANGE_DEG[0] * _DEG]
             hi = [alpha_max, config.beta_max_rad, _GAMMA_RANGE_DEG[1] * _DEG]
         else:
-            self.names = ["alpha", "beta", *self.engines, *self.surfaces]
+            self.names = ["alpha", "beta", *throttles, *self.surfaces]
             lo = [-5.0 * _DEG, -config.beta_max_rad]
             hi = [alpha_max, config.beta_max_rad]
         self.k_engines = len(lo)
-        self.k_surfaces = self.k_engines + len(self.engines)
-        lo += [0.0] * len(self.engines)
-        hi += [1.0] * len(self.engines)
+        self.k_surfaces = self.k_engines + len(throttles)
+        lo += [0.0] * len(throttles)
+        hi += [1.0] * len(throttles)
         lo += [plan.lower[n] for n in self.surfaces]
         hi += [plan.upper[n] for n in self.surfaces]
         self.lo, self.hi = np.array(lo), np.array(hi)
@@ -429,7 +437,8 @@ class _Problem:
         k = self.k_engines
         for n in self.engines:
             pos[_effector(n).index] = z[k]
-            k += 1
+            k += 0 if self.common_throttle else 1
+        k = self.k_surfaces
         for n in self.surfaces:
             pos[_effector(n).index] = z[k]
             k += 1
@@ -612,8 +621,17 @@ def analyse(condition: str | FlightCondition | Mapping[str, Any],
         positions = problem.positions(z)
     finally:
         _restore_plant(p)
+    return _result(problem, z, acc, saturated, margins, positions, vcas_kts)
+
+
+def _result(problem: _Problem, z: np.ndarray, acc: np.ndarray, saturated: tuple[str, ...],
+            margins: dict[str, AxisMargin], positions: np.ndarray, vcas_kts: float
+            ) -> FeasibilityResult:
+    """The :class:`FeasibilityResult` of the solution ``z`` of ``problem`` (its accelerations
+    ``acc``, m/s^2 and rad/s^2; ``positions``: every effector, EFFECTORS order)."""
+    cfg, fc, plan = problem.config, problem.fc, problem.plan
     residuals = {n: float(v) for n, v in zip(_RESIDUAL_NAMES, acc, strict=True)}
-    gamma = float(z[2]) if free_flight_path else math.radians(fc.gamma_deg)
+    gamma = float(z[2]) if problem.free_gamma else math.radians(fc.gamma_deg)
     force = float(np.max(np.abs(acc[:3])))
     moment = float(np.max(np.abs(acc[3:])))
     reasons = []
@@ -625,7 +643,7 @@ def analyse(condition: str | FlightCondition | Mapping[str, Any],
             reasons.append(f"at its limit: {', '.join(saturated)}")
     throttles = tuple(float(positions[_effector(f"engine_{k}").index]) for k in range(1, 5))
     return FeasibilityResult(
-        condition=fc, vcas_kts=vcas_kts, phi_rad=float(phi_rad), feasible=not reasons,
+        condition=fc, vcas_kts=vcas_kts, phi_rad=float(problem.phi), feasible=not reasons,
         reason="; ".join(reasons), residuals=residuals, alpha=float(z[0]), beta=float(z[1]),
         gamma=gamma,
         throttles=(throttles[0], throttles[1], throttles[2], throttles[3]),
@@ -638,7 +656,8 @@ def _initial_guess(problem: _Problem, healthy: np.ndarray, alpha: float) -> np.n
     if problem.free_gamma:
         z0.append(math.radians(problem.fc.gamma_deg))
     share = 4.0 / max(1, len(problem.engines))  # the running engines make up the thrust
-    z0 += [min(0.9, float(healthy[_effector(n).index]) * share) for n in problem.engines]
+    throttles = [min(0.9, float(healthy[_effector(n).index]) * share) for n in problem.engines]
+    z0 += [max(throttles)] if problem.common_throttle else throttles
     z0 += [float(healthy[_effector(n).index]) for n in problem.surfaces]
     return np.clip(np.array(z0), problem.lo, problem.hi)
 
@@ -657,11 +676,79 @@ def _solve(problem: _Problem, z0: np.ndarray) -> tuple[np.ndarray, tuple[str, ..
         at_hi = z[i] >= problem.hi[i] - tol[i]
         if n.startswith("spoiler") and at_lo:
             continue  # a spoiler down is its normal position, not a saturation
-        if n.startswith("engine") and at_lo:
+        if (n.startswith("engine") or n == "throttle") and at_lo:
             continue
         if at_lo or at_hi:
             saturated.append(n)
     return z, tuple(saturated)
+
+
+def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault | None,
+                  healthy: TrimResult, *, controlled: Sequence[str] | None = None,
+                  common_throttle: bool = False, config: FeasibilityConfig | None = None,
+                  el_al_damage: ElAlDamage = EL_AL_DAMAGE
+                  ) -> tuple[FeasibilityResult, TrimResult]:
+    """Trim ``plant`` wings level with its ``faults`` already acting on it, and leave it there.
+
+    The episode start of a damaged aircraft that has been flying with its failure for a while
+    (``Scenario.start="trimmed-damaged"``). Unlike :func:`analyse` the plant is neither set
+    up nor restored: the fault layer has applied ``faults`` to it (engines seized and their
+    mass gone, actuators stuck, effectiveness, hydraulic systems), right after the plant was
+    trimmed healthy at the condition (``healthy``: that trim, whose effector positions are
+    where stuck surfaces stay and whose state is the first guess). The unknowns, the residuals,
+    the bounds (angle of attack up to the stall warning, sideslip within
+    :attr:`FeasibilityConfig.beta_max_rad`, every free effector within its travel, the ratio
+    changer and the lockout) and the tolerances are those of :func:`analyse` at the
+    condition's flight path and zero bank; with ``common_throttle`` the running engines share
+    one throttle (what an autothrottle commands), otherwise each has its own.
+
+    Where no trim balances the aircraft (below its lowest trimmable speed) the result is the
+    solver's optimum all the same: the state with the least residual, the residuals weighted
+    as :func:`analyse` weighs them (1 m/s^2 of force per 0.01 rad/s^2 of moment, so the
+    moments are balanced first), with the effectors that bind at their limits in
+    ``saturated``; ``feasible`` is then False and ``residuals`` are the accelerations the
+    aircraft starts with. The search starts from ``healthy`` and is deterministic.
+
+    Args:
+        plant: the plant, trimmed healthy at ``healthy.condition`` and then given its faults.
+        faults: the faults acting at the start (their onsets are ignored).
+        healthy: the healthy trim of ``plant`` at the condition, just before the faults.
+        controlled: the effectors commanded during the episode (``None``: all); the others
+            stay at their positions in ``healthy``.
+        common_throttle: one throttle for every running engine.
+        config: limits and tolerances.
+        el_al_damage: the proxy parameters of a reconstructed El Al damage.
+
+    Returns:
+        The :class:`FeasibilityResult` (``margins`` empty: not computed) and the same trim as a
+        :class:`~ftfc_gym.aircraft.trim.TrimResult` (residuals in ft/s^2 and rad/s^2 as
+        :func:`~ftfc_gym.aircraft.trim.trim` gives them, ``converged`` = ``feasible``,
+        ``throttle`` the mean of the running engines', ``iterations`` the residual
+        evaluations). The plant is left initialised at that state: body rates zero, the
+        effectors at its positions.
+    """
+    cfg = config or FeasibilityConfig()
+    fc = healthy.condition
+    vcas_kts = float(plant["velocities/vc-kts"])
+    plan = effector_plan(_fault_tuple(faults), plant.model, fc, vcas_kts, healthy.positions,
+                         controlled)
+    problem = _Problem(plant, fc, plan, 0.0, cfg, False, el_al_damage, common_throttle)
+    z, saturated = _solve(problem, _initial_guess(problem, healthy.positions, healthy.alpha))
+    acc = problem.accelerations(z)  # the last evaluation: the plant stays initialised at z
+    positions = problem.positions(z)
+    result = _result(problem, z, acc, saturated, {}, positions, vcas_kts)
+    names = [a.split("/")[1] for a in _ACC]
+    raw = acc.copy()
+    raw[:3] /= FT  # trim.py's units: ft/s^2 and rad/s^2
+    running = plan.running_engines()
+    thr = [t for t, on in zip(result.throttles, running, strict=True) if on]
+    trim_result = TrimResult(
+        condition=fc, converged=result.feasible, max_residual=float(np.max(np.abs(raw))),
+        residuals={n: float(v) for n, v in zip(names, raw, strict=True)},
+        alpha=result.alpha, beta=result.beta, theta=float(plant["attitude/theta-rad"]),
+        phi=0.0, gamma=result.gamma, throttle=float(np.mean(thr)) if thr else 0.0,
+        positions=positions, iterations=problem.calls, engines_running=running)
+    return result, trim_result
 
 
 def lowest_trimmable_speed(condition: FlightCondition,
