@@ -1,5 +1,6 @@
 """The El Al 1862 scenario family makes, resets and flies on plant version v1, with the policy
-owning the remaining throttles when it asks for every effector."""
+owning the remaining throttles when it asks for every effector; the approach scenarios start
+trimmed with the damage (tests/test_el_al_start.py), the departure healthy."""
 
 from __future__ import annotations
 
@@ -37,6 +38,14 @@ def test_each_scenario_makes_resets_and_steps_on_plant_v1(name):
     try:
         obs, info = env.reset(seed=0)
         assert env.observation_space.contains(obs)
+        damaged = name != "el-al-1862-departure"
+        assert info["start_trim"]["start"] == ("trimmed-damaged" if damaged
+                                               else "trimmed-healthy")
+        assert info["start_trim"]["feasible"]  # 260 kt: above the lowest trimmable speeds
+        assert len(info["active_faults"]) == int(damaged)
+        if damaged:  # the policy owns the throttles: the separated engines at 0, the others on
+            thr = info["trim_action"][[e.group == "engine" for e in env.unwrapped.effectors]]
+            assert thr[2] == thr[3] == -1.0 and thr[0] > -1.0 and thr[1] > -1.0
         zero = np.zeros(env.action_space.shape, dtype=np.float32)
         for _ in range(3):
             obs, reward, terminated, truncated, info = env.step(zero)

@@ -48,7 +48,7 @@ from ftfc_gym.assessment.limits import AssessmentLimits
 from ftfc_gym.assessment.metrics import summary_metrics
 from ftfc_gym.assessment.trajectory import Event, Trajectory
 from ftfc_gym.envs.disturbances import SensorNoise
-from ftfc_gym.envs.fault_timeline import FdiTracker, start_failures
+from ftfc_gym.envs.fault_timeline import FdiTracker
 from ftfc_gym.envs.keyword_checks import (
     apply_overrides,
     check_distribution_duration,
@@ -286,7 +286,10 @@ class FlightControlEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Start an episode in trim at the scenario's flight condition.
+        """Start an episode in trim at the scenario's flight condition: the healthy trim, or,
+        with ``Scenario.start="trimmed-damaged"``, the trim with the faults of t = 0 in place
+        (:mod:`~ftfc_gym.envs.plant_setup`); ``info["start_trim"]`` says whether the start is
+        a trim and what it leaves unbalanced.
 
         ``options={"scenario": ...}`` flies another scenario (name or object) this episode;
         other keys are refused.
@@ -310,17 +313,20 @@ class FlightControlEnv(gym.Env):
         self.aero_perturbation = draw_and_apply(  # before the trim: it trims the true plant
             plant, self._aero_uncertainty if self._aero_uncertainty is not None
             else sc.aero_uncertainty, rng)
-        self._trim, io.geo = start_episode(plant, fc, ref, dist, js_seed)
+        # ---- the start trim (healthy, or damaged: Scenario.start), faults and FDI
+        self._events = []
+        start = start_episode(plant, sc, ref, js_seed, self._events, effectors=self.effectors,
+                              autothrottle=self._autothrottle)
+        self._trim, io.geo = start.trim, start.geo
+        self._faults, self._fdi = start.faults, start.fdi
         trim, self._limits = self._trim, None
 
         # ---- commands: trim everywhere; the action effectors' trim as the trim action
         data = self._data
         data.trim_action_values = data.prev_action_values = data.action_values = io.start(
-            trim.positions)
+            trim.positions, self._faults)
 
-        # ---- faults, FDI, sensor errors (the recorder and the reward always see the truth)
-        self._events = []
-        self._faults, self._fdi = start_failures(plant, sc, trim, self._events)
+        # ---- sensor errors (the recorder and the reward always see the truth)
         self._observer.start_episode(dist.sensor_noise, rng)
 
         # ---- rewards and terminations (the stall limit depends on the flaps)
@@ -341,10 +347,11 @@ class FlightControlEnv(gym.Env):
         self._episode_done = False
         obs = self._publish(self._fdi.report)
         report = self._fdi.report
-        info = {"t": 0.0, "scenario": sc.name, "active_faults": (),
+        info = {"t": 0.0, "scenario": sc.name,
+                "active_faults": self._faults.active if self._faults else (),
                 "fdi": None if report is None else report.to_dict(),
                 "trim": trim.to_dict(), "trim_action": self.trim_action(),
-                "observation_regime": self.observation_regime}
+                "start_trim": start.info, "observation_regime": self.observation_regime}
         if self.render_mode == "human":
             self.render()
         return obs, info

@@ -130,10 +130,15 @@ class PlantIO:
         """(ground speed m/s, ground track rad)."""
         return self._get_vg() * FT, self._get_track()
 
-    def start(self, positions: np.ndarray) -> list[float]:
+    def start(self, positions: np.ndarray, faults: FaultTimeline | None = None) -> list[float]:
         """Hold every effector at ``positions`` (``EFFECTORS`` order, e.g. the trim) unless
-        commanded; return the normalised action of the action effectors that holds them."""
+        commanded; return the normalised action of the action effectors that holds them.
+        The engines that the truth of ``faults`` says have separated already (a damaged
+        start) read N1 0 from the first :meth:`read` on."""
         self._full = positions.copy()
+        if faults is not None:
+            self._truth = truth = faults.truth
+            self._separated = [k for k, on in enumerate(truth.engines_attached) if not on]
         return ((positions[self._act_idx] - self._mid) / self._half).tolist()
 
     def command(self, act: list[float], t: float, faults: FaultTimeline | None,

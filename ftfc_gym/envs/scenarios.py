@@ -45,6 +45,10 @@ from ftfc_gym.guidance import (
 
 _DEG = math.pi / 180.0
 FDI_MODES: tuple[str, ...] = ("oracle", "delayed", "none")
+START_MODES: tuple[str, ...] = ("trimmed-healthy", "trimmed-damaged")
+"""How an episode starts (:attr:`Scenario.start`): trimmed healthy, every fault at its onset
+(the default), or trimmed with the faults of t = 0 already in place (the aircraft has flown
+with its failure for a while: the El Al 1862 approach)."""
 
 Reference = BodyRateReference | AttitudeReference | AltitudeChange | HeadingChange | Approach
 
@@ -125,6 +129,13 @@ class Scenario:
         size_reference: scale a rate or attitude reference down to what the healthy aircraft
             flies at ``condition`` with the margins of
             :mod:`ftfc_gym.envs.reference_sizing` (``False``: fly it as given).
+        start: how the episode starts, one of :data:`START_MODES`. ``"trimmed-healthy"``
+            (default): the healthy aircraft trimmed at ``condition``, every fault at its onset.
+            ``"trimmed-damaged"``: the faults whose onset is t = 0 act from the reset on, and
+            the aircraft is trimmed wings level with them at ``condition`` (its remaining
+            surfaces and engines; :func:`~ftfc_gym.aircraft.feasibility.trim_in_place`); below
+            the lowest speed at which that trim exists it starts from the least-residual
+            state and diverges from there. Needs at least one fault with ``onset_s = 0``.
     """
 
     name: str
@@ -139,11 +150,13 @@ class Scenario:
     description: str = ""
     aero_uncertainty: Any = None
     size_reference: bool = True
+    start: str = "trimmed-healthy"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "aero_uncertainty", resolve_uncertainty(self.aero_uncertainty))
         choice("task", self.task, TASKS)
         choice("FDI mode", self.fdi_mode, FDI_MODES)
+        self._check_start()
         get_condition(self.condition)
         if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
             raise ValueError(f"scenario {self.name!r}: duration_s must be > 0, got "
@@ -156,6 +169,21 @@ class Scenario:
             raise ValueError(f"scenario {self.name!r}: its reference is for the "
                              f"{_reference_task(self.reference)!r} task, not {self.task!r}")
         check_onsets(self.fault_list(), self.duration_s)
+
+    def _check_start(self) -> None:
+        if not isinstance(self.start, str) or self.start not in START_MODES:
+            raise ValueError(f"scenario {self.name!r}: unknown start {self.start!r}; valid "
+                             f"choices: {list(START_MODES)}")
+        if self.start == "trimmed-damaged" and not self.start_faults():
+            onsets = [float(getattr(f, "onset_s", 0.0)) for f in self.fault_list()]
+            raise ValueError(f"scenario {self.name!r}: start='trimmed-damaged' trims with the "
+                             f"faults of t = 0 in place, but no fault has onset_s = 0 "
+                             f"(onsets: {onsets}); give one, or start='trimmed-healthy'")
+
+    def start_faults(self) -> tuple[Any, ...]:
+        """The faults whose onset is the episode start, t = 0 (those a
+        ``"trimmed-damaged"`` start trims with)."""
+        return tuple(f for f in self.fault_list() if float(getattr(f, "onset_s", 0.0)) <= 0.0)
 
     def fault_list(self) -> tuple[Any, ...]:
         """The faults as a tuple (a ``FaultSchedule`` is unpacked)."""
@@ -201,7 +229,8 @@ class Scenario:
                 "fdi_latency_s": self.fdi_latency_s,
                 "turbulence": self.disturbances.turbulence, "description": self.description,
                 "aero_uncertainty": (None if self.aero_uncertainty is None
-                                     else self.aero_uncertainty.to_dict())}
+                                     else self.aero_uncertainty.to_dict()),
+                "start": self.start}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
@@ -558,18 +587,22 @@ def _el_al_family() -> dict[str, Callable[[], Scenario]]:
         "el-al-1862-approach-clean": lambda: Scenario(
             name="el-al-1862-approach-clean", task="manoeuvre",
             condition=el_al_approach_condition(flap_deg=0.0), faults=faults(0.0)(),
-            duration_s=120.0, reference=descent,
+            duration_s=120.0, reference=descent, start="trimmed-damaged",
             description="El Al 1862 as it happened, part 2: the damaged aircraft (engines 3 "
-                        "and 4 gone from t = 0) descending 150 m at 2,000 ft and 260 kt, flaps "
-                        "up; sweep its airspeed for the deceleration"),
+                        "and 4 gone) starts trimmed wings level with its damage, as after the "
+                        "accident flight's eight minutes of damaged flight, at 2,000 ft and "
+                        "260 kt, flaps up, then descends 150 m; sweep its airspeed for the "
+                        "deceleration"),
         "el-al-1862-approach": lambda: Scenario(
             name="el-al-1862-approach", task="manoeuvre",
             condition=el_al_approach_condition(), faults=faults(0.0)(), duration_s=120.0,
-            reference=descent,
+            reference=descent, start="trimmed-damaged",
             description="El Al 1862 as it happened, part 3: the approach, flaps 10 selected "
-                        "(on v1 they extend on the left wing only), descending 150 m at "
-                        "2,000 ft and 260 kt with engines 3 and 4 gone; sweep its airspeed "
-                        "for the minimum controllable airspeed"),
+                        "(on v1 they extend on the left wing only); the damaged aircraft "
+                        "starts trimmed wings level with its damage at 2,000 ft and 260 kt, "
+                        "then descends 150 m; sweep its airspeed for the minimum controllable "
+                        "airspeed (below the lowest trimmable speed it starts from the "
+                        "least-residual state)"),
     }
 
 
@@ -795,6 +828,6 @@ def list_scenarios() -> list[dict[str, Any]]:
 
 
 __all__ = ["EL_AL_APPROACH_ALTITUDE_FT", "EL_AL_APPROACH_FLAP_DEG", "EL_AL_APPROACH_VCAS_KTS",
-           "FAULT_KINDS", "FDI_MODES", "SCENARIO_NAMES", "Scenario", "ScenarioDistribution",
-           "check_onsets", "default_reference", "el_al_approach_condition", "get_scenario",
-           "list_scenarios", "make_fault"]
+           "FAULT_KINDS", "FDI_MODES", "SCENARIO_NAMES", "START_MODES", "Scenario",
+           "ScenarioDistribution", "check_onsets", "default_reference",
+           "el_al_approach_condition", "get_scenario", "list_scenarios", "make_fault"]
