@@ -122,6 +122,18 @@ def test_below_the_lowest_trimmable_speed_the_start_says_what_is_missing():
         env.close()
 
 
+def test_where_two_engines_cannot_hold_level_flight_the_start_descends_wings_level():
+    env = _env(300.0)  # flaps 10 and the damage's drag: full throttle does not hold 300 kt level
+    try:
+        _, info = env.reset(seed=0)
+        start = info["start_trim"]
+        assert start["feasible"] and -3.0 < start["gamma_deg"] < 0.0
+        assert info["trim"]["gamma"] == pytest.approx(math.radians(start["gamma_deg"]))
+        assert abs(info["trim"]["phi"]) == 0.0
+    finally:
+        env.close()
+
+
 def test_a_bad_start_is_refused_naming_the_choices():
     with pytest.raises(ValueError, match="trimmed-healthy.*trimmed-damaged"):
         Scenario(name="x", faults=el_al_1862(0.0), start="damaged")

@@ -685,7 +685,8 @@ def _solve(problem: _Problem, z0: np.ndarray) -> tuple[np.ndarray, tuple[str, ..
 
 def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault | None,
                   healthy: TrimResult, *, controlled: Sequence[str] | None = None,
-                  common_throttle: bool = False, config: FeasibilityConfig | None = None,
+                  common_throttle: bool = False, free_flight_path_if_needed: bool = False,
+                  config: FeasibilityConfig | None = None,
                   el_al_damage: ElAlDamage = EL_AL_DAMAGE
                   ) -> tuple[FeasibilityResult, TrimResult]:
     """Trim ``plant`` wings level with its ``faults`` already acting on it, and leave it there.
@@ -700,14 +701,19 @@ def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault 
     :attr:`FeasibilityConfig.beta_max_rad`, every free effector within its travel, the ratio
     changer and the lockout) and the tolerances are those of :func:`analyse` at the
     condition's flight path and zero bank; with ``common_throttle`` the running engines share
-    one throttle (what an autothrottle commands), otherwise each has its own.
+    one throttle (what an autothrottle commands), otherwise each has its own. With
+    ``free_flight_path_if_needed``, where that trim fails, the trim with the flight path free
+    (-10 to +15 deg, as :func:`analyse`'s) is taken if it is feasible: the aircraft then
+    descends (or climbs) as its thrust and drag leave it, wings level at the condition's
+    airspeed.
 
     Where no trim balances the aircraft (below its lowest trimmable speed) the result is the
     solver's optimum all the same: the state with the least residual, the residuals weighted
     as :func:`analyse` weighs them (1 m/s^2 of force per 0.01 rad/s^2 of moment, so the
     moments are balanced first), with the effectors that bind at their limits in
     ``saturated``; ``feasible`` is then False and ``residuals`` are the accelerations the
-    aircraft starts with. The search starts from ``healthy`` and is deterministic.
+    aircraft starts with, at the condition's flight path. The search starts from ``healthy``
+    and is deterministic.
 
     Args:
         plant: the plant, trimmed healthy at ``healthy.condition`` and then given its faults.
@@ -716,6 +722,8 @@ def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault 
         controlled: the effectors commanded during the episode (``None``: all); the others
             stay at their positions in ``healthy``.
         common_throttle: one throttle for every running engine.
+        free_flight_path_if_needed: take the feasible trim with the flight path free where the
+            condition's flight path has none.
         config: limits and tolerances.
         el_al_damage: the proxy parameters of a reconstructed El Al damage.
 
@@ -732,11 +740,19 @@ def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault 
     vcas_kts = float(plant["velocities/vc-kts"])
     plan = effector_plan(_fault_tuple(faults), plant.model, fc, vcas_kts, healthy.positions,
                          controlled)
-    problem = _Problem(plant, fc, plan, 0.0, cfg, False, el_al_damage, common_throttle)
-    z, saturated = _solve(problem, _initial_guess(problem, healthy.positions, healthy.alpha))
+    tried: list[tuple[FeasibilityResult, _Problem, np.ndarray]] = []
+    for free in (False, True) if free_flight_path_if_needed else (False,):
+        problem = _Problem(plant, fc, plan, 0.0, cfg, free, el_al_damage, common_throttle)
+        z, saturated = _solve(problem, _initial_guess(problem, healthy.positions, healthy.alpha))
+        r = _result(problem, z, problem.accelerations(z), saturated, {}, problem.positions(z),
+                    vcas_kts)
+        tried.append((r, problem, z))
+        if r.feasible:
+            break
+    result, problem, z = next((t for t in tried if t[0].feasible), tried[0])
     acc = problem.accelerations(z)  # the last evaluation: the plant stays initialised at z
     positions = problem.positions(z)
-    result = _result(problem, z, acc, saturated, {}, positions, vcas_kts)
+    calls = sum(t[1].calls for t in tried)
     names = [a.split("/")[1] for a in _ACC]
     raw = acc.copy()
     raw[:3] /= FT  # trim.py's units: ft/s^2 and rad/s^2
@@ -747,7 +763,7 @@ def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault 
         residuals={n: float(v) for n, v in zip(names, raw, strict=True)},
         alpha=result.alpha, beta=result.beta, theta=float(plant["attitude/theta-rad"]),
         phi=0.0, gamma=result.gamma, throttle=float(np.mean(thr)) if thr else 0.0,
-        positions=positions, iterations=problem.calls, engines_running=running)
+        positions=positions, iterations=calls, engines_running=running)
     return result, trim_result
 
 

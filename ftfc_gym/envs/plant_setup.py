@@ -18,10 +18,12 @@ How the episode starts follows the scenario's ``start``
   aircraft is trimmed wings level at the condition's airspeed and flight path with what it has
   left (:func:`~ftfc_gym.aircraft.feasibility.trim_in_place`): the effectors the episode
   commands (the action's, and the engines when the env's autothrottle holds them, then at one
-  common throttle), the others where the healthy trim left them. The episode starts from that
-  state: surface positions, thrust, attitude, zero body rates and the trim's sideslip. Where no
-  trim exists (below the lowest trimmable speed) it starts from the least-residual state with
-  the binding effectors at their limits, and diverges at the rate of what is missing.
+  common throttle), the others where the healthy trim left them. Where the thrust does not
+  hold the condition's flight path, the flight path is the one it holds (the aircraft descends
+  or climbs, wings level). The episode starts from that state: surface positions, thrust,
+  attitude, zero body rates and the trim's sideslip. Where no trim exists (below the lowest
+  trimmable speed) it starts from the least-residual state at the condition's flight path,
+  with the binding effectors at their limits, and diverges at the rate of what is missing.
 
 Either way :attr:`EpisodeStart.info` (the env's ``info["start_trim"]`` at reset) says whether
 the start is a trim and what it leaves unbalanced.
@@ -29,6 +31,7 @@ the start is a trim and what it leaves unbalanced.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -61,11 +64,11 @@ class EpisodeStart:
         geo: the local frame of :meth:`~ftfc_gym.aircraft.plant.Plant.geodetic_origin`.
         faults: the fault timeline (``None`` without faults).
         fdi: the FDI tracker.
-        info: ``{"start", "feasible", "residual", "reason", "saturated"}``: the start mode,
-            whether the start state is a trim within the tolerances, the six body
+        info: ``{"start", "feasible", "residual", "reason", "saturated", "gamma_deg"}``: the
+            start mode, whether the start state is a trim within the tolerances, the six body
             accelerations it leaves (``udot``, ``vdot``, ``wdot`` in m/s^2, ``pdot``,
-            ``qdot``, ``rdot`` in rad/s^2, body axes), why it is not a trim ("" when it is)
-            and the effectors at a travel limit in it.
+            ``qdot``, ``rdot`` in rad/s^2, body axes), why it is not a trim ("" when it is),
+            the effectors at a travel limit in it and its flight-path angle, deg.
     """
 
     trim: TrimResult
@@ -124,12 +127,13 @@ def _damaged_start(plant: Any, scenario: Any, healthy: TrimResult, events: list[
         if getattr(f, "kind", "") == "engine_failure":  # long failed: spooled down, cut off
             plant.set_engine_cutoff(f.engine, True)
     result, trim = trim_in_place(plant, scenario.start_faults(), healthy,
-                                 controlled=controlled, common_throttle=common_throttle)
+                                 controlled=controlled, common_throttle=common_throttle,
+                                 free_flight_path_if_needed=True)
     timeline.refresh(trim.positions)
     fdi = fdi_tracker(scenario, timeline, events, known_at_reset=True)
     info = {"start": scenario.start, "feasible": result.feasible,
             "residual": dict(result.residuals), "reason": result.reason,
-            "saturated": list(result.saturated)}
+            "saturated": list(result.saturated), "gamma_deg": math.degrees(result.gamma)}
     return trim, timeline, fdi, info
 
 
@@ -140,4 +144,4 @@ def _healthy_info(trim: TrimResult) -> dict[str, Any]:
         name = key.split("-")[0]
         residual[name] = float(value) * (FT if name in _FORCE_RESIDUALS else 1.0)
     return {"start": "trimmed-healthy", "feasible": bool(trim.converged), "residual": residual,
-            "reason": "", "saturated": []}
+            "reason": "", "saturated": [], "gamma_deg": math.degrees(trim.gamma)}
