@@ -88,6 +88,44 @@ def test_airspeed_sets_the_conditions_calibrated_airspeed():
     assert easy > hard == 100.0
 
 
+def test_the_el_al_approach_sweeps_from_300_kt_to_below_its_lowest_trimmable_speed():
+    # docs/el-al-1862.md: the damaged aircraft trims down to 220 kt at flaps 10, 180 kt flaps
+    # up; the undamaged one to 150 and 170 kt
+    easy, hard = sw.sweep_range("el-al-1862-approach", "airspeed")
+    assert easy == 300.0 and 150.0 < hard < 220.0
+    easy, hard = sw.sweep_range("el-al-1862-approach-clean", "airspeed")
+    assert easy == 300.0 and 170.0 <= hard < 180.0
+    assert sw.sweep_range("nominal", "airspeed", (250.0, 150.0)) == (250.0, 150.0)
+    assert sw.sweep_range("elevator-loe-70", "severity") == (0.0, 1.0)
+
+
+@pytest.mark.parametrize(("over", "bad"), [
+    ("airspeed", (150.0, 250.0)), ("airspeed", (300.0, 50.0)), ("severity", (1.0, 0.0)),
+    ("severity", (0.0,)), ("airspeed", ("fast", 150.0))])
+def test_a_bad_range_is_refused_naming_what_is_valid(over, bad):
+    name = "elevator-loe-70" if over == "severity" else "nominal"
+    with pytest.raises(sw.SweepError, match="--range.*EASY HARD"):
+        sw.sweep_range(name, over, bad)
+
+
+def test_the_range_and_the_start_of_each_point_reach_the_json(tmp_path, monkeypatch):
+    flown: list[tuple[float, float]] = []
+
+    def fly(policy, env_id, sc, seed, kwargs):
+        v = sc.flight_condition.vcas_kts
+        flown.append((v, seed))
+        return v > 231.0, 0.02, v >= 220.0  # below 220 kt the start is no trim
+
+    monkeypatch.setattr(sw, "_fly", fly)
+    out = sw.sweep("conventional", "el-al-1862-approach", "airspeed", tmp_path / "s.json",
+                   max_evaluations=10, value_range=(280.0, 200.0))
+    assert out["range"] == [280.0, 200.0] and out["scenario_value"] == 260.0
+    assert out["breaking_point"] <= 231.0 < out["last_passing"] <= 233.0
+    points = {p["value"]: p for p in json.loads((tmp_path / "s.json").read_text())["points"]}
+    assert points[280.0]["start_feasible"] is True and points[200.0]["start_feasible"] is False
+    assert sw.SweepPoint(**points[200.0]).start_feasible is False
+
+
 # ------------------------------------------------------------------ refusals (CLI)
 @pytest.mark.parametrize(("args", "words"), [
     (["--policy", "nope", "--scenario", "elevator-loe-70", "--over", "severity"],
@@ -102,6 +140,8 @@ def test_airspeed_sets_the_conditions_calibrated_airspeed():
       "--episodes", "0"], ["--episodes 0"]),
     (["--policy", "ndi-mpc", "--scenario", "elevator-loe-70", "--over", "severity",
       "--env-kwargs", '{"nosuch": 1}'], ["nosuch"]),
+    (["--policy", "ndi-mpc", "--scenario", "el-al-1862-approach", "--over", "airspeed",
+      "--range", "180", "300"], ["--range", "faster then slower"]),
 ])
 def test_bad_input_exits_2_with_one_line_before_anything_flies(args, words, tmp_path,
                                                                 capsys, monkeypatch):

@@ -2,6 +2,12 @@
 
     ftfc-gym sweep --policy NAME --scenario NAME --over {severity,airspeed} --json PATH
                    [--seed S] [--episodes N] [--env-kwargs JSON] [--max-evaluations K]
+                   [--range EASY HARD]
+
+The search runs from the easy end to the hard end: severity 0 to 1, airspeed from the
+scenario's own speed down to the lowest the model takes, or the scenario's own bracket (the El
+Al approach scenarios: 300 kt down to below their lowest trimmable speed,
+``ftfc_gym.evaluation.sweep.AIRSPEED_RANGES_KTS``); ``--range`` gives another.
 
 Bad input (an unknown policy, scenario or parameter, a scenario without a graded failure, a
 JSON file holding another sweep) exits with status 2 and one line, before anything flies.
@@ -36,6 +42,8 @@ def sweep_command(args: argparse.Namespace) -> int:
     def show(p: SweepPoint) -> None:
         verdict = "passes" if p.passed else "fails"
         why = f" ({p.error})" if p.error else ""
+        if p.start_feasible is False:
+            why += " (no trim at the start: it starts from the least-residual state)"
         print(f"  {args.over} = {p.value:g}: {verdict}, {p.passes}/{p.episodes}{why}",
               flush=True)
 
@@ -43,7 +51,8 @@ def sweep_command(args: argparse.Namespace) -> int:
         with user_input(kinds=(SweepError,)):
             out = sweep(args.policy, args.scenario, args.over, path, seed=args.seed,
                         episodes=args.episodes, env_kwargs=env_kwargs,
-                        max_evaluations=args.max_evaluations, progress=show)
+                        max_evaluations=args.max_evaluations, progress=show,
+                        value_range=args.range)
     except KeyboardInterrupt:
         print(f"\nftfc-gym sweep: interrupted; the values flown are kept in {path} and the "
               "same command resumes", file=sys.stderr)
@@ -89,4 +98,8 @@ def add_parser(sub: Any) -> None:
                         "'{\"plant_version\": \"v1\"}' (default: %(default)s)")
     p.add_argument("--max-evaluations", type=int, default=MAX_EVALUATIONS, metavar="K",
                    help="most values flown (default: %(default)s)")
+    p.add_argument("--range", type=float, nargs=2, default=None, metavar=("EASY", "HARD"),
+                   help="the values the search runs between, easy end first (default: "
+                        "severity 0 1; airspeed the scenario's own bracket, or its own speed "
+                        "down to the model's lowest)")
     p.set_defaults(func=_sweep)

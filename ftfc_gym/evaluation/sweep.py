@@ -9,10 +9,14 @@ catalogue scenario over one parameter (:data:`SWEEP_PARAMETERS`):
   share of the surface's travel in the fault's direction (a hard-over becomes a runaway to that
   share), the stabiliser runaway's extent as a share of its travel, an engine separation's
   damage severity. 0 is the healthy aircraft, 1 the largest failure of that kind; harder is up.
-* ``airspeed``: the flight condition's calibrated airspeed, kt, from the condition's own down
-  to the lowest the model takes (:data:`~ftfc_gym.aircraft.conditions.VCAS_RANGE_KTS`); harder
-  is slower. The reference is sized to each speed's condition again
-  (:mod:`ftfc_gym.envs.reference_sizing`).
+* ``airspeed``: the flight condition's calibrated airspeed, kt; harder is slower. By default
+  from the condition's own speed down to the lowest the model takes
+  (:data:`~ftfc_gym.aircraft.conditions.VCAS_RANGE_KTS`), except for the scenarios of
+  :data:`AIRSPEED_RANGES_KTS`, which have their own bracket; ``value_range`` (``--range``)
+  gives another. The reference is sized to each speed's condition again
+  (:mod:`ftfc_gym.envs.reference_sizing`), and a scenario that starts trimmed with its damage
+  (``Scenario.start="trimmed-damaged"``) is trimmed at each speed; below its lowest trimmable
+  speed it starts from the least-residual state, and the point's ``start_feasible`` says so.
 
 A value *passes* when every episode of it (seeds ``seed .. seed + episodes - 1``, flown as
 ``evaluate`` flies them: campaign turbulence and sensor noise) passes every criterion. An
@@ -39,8 +43,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["GRID_POINTS", "SWEEP_PARAMETERS", "SweepError", "SweepPoint", "bisect_breaking_point",
-           "graded_faults", "graded_scenarios", "scenario_at", "scenario_severity", "sweep"]
+__all__ = ["AIRSPEED_RANGES_KTS", "GRID_POINTS", "SWEEP_PARAMETERS", "SweepError", "SweepPoint",
+           "bisect_breaking_point", "graded_faults", "graded_scenarios", "scenario_at",
+           "scenario_severity", "sweep", "sweep_range"]
 
 SWEEP_PARAMETERS: tuple[str, ...] = ("severity", "airspeed")
 """What :func:`sweep` can sweep."""
@@ -50,6 +55,17 @@ TOLERANCE: Mapping[str, float] = {"severity": 0.02, "airspeed": 2.0}
 """Width of the final bracket per parameter (severity: -, airspeed: kt)."""
 MAX_EVALUATIONS = 10
 """Default bound on the values flown by one sweep."""
+AIRSPEED_RANGES_KTS: Mapping[str, tuple[float, float]] = {
+    "el-al-1862-approach": (300.0, 180.0),
+    "el-al-1862-approach-clean": (300.0, 170.0),
+}
+"""(easy end, hard end) of ``--over airspeed`` for these scenarios, kt CAS (project defaults).
+The easy end, 300 kt, is a speed above the El Al approach's 260 kt that the damaged aircraft
+trims at with margin (docs/el-al-1862.md) and that every controller should hold; the hard end
+lies below the damaged aircraft's lowest trimmable speed of docs/el-al-1862.md (flaps 10:
+220 kt; flaps up: 180 kt) and no lower than the undamaged one's (150 and 170 kt), so the
+bracket holds the minimum controllable airspeed of any controller that holds the trimmable
+speeds, and every value of it still trims healthy before the damage."""
 
 _GRADED_KINDS = ("loss_of_effectiveness", "surface_stuck", "surface_hardover",
                  "rudder_hardover", "rudder_runaway", "stabiliser_runaway",
@@ -72,6 +88,9 @@ class SweepPoint:
         nmae_mean: mean over the episodes of the mean nMAE of the tracked states (-), ``None``
             when no episode could start.
         error: why the episodes could not start (``None`` when they flew).
+        start_feasible: every episode started from a trim within the tolerances (the reset's
+            ``info["start_trim"]["feasible"]``): False for a damaged start below the lowest
+            trimmable speed; ``None`` when no episode started or the env does not say.
     """
 
     value: float
@@ -80,6 +99,7 @@ class SweepPoint:
     episodes: int
     nmae_mean: float | None = None
     error: str | None = None
+    start_feasible: bool | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -206,18 +226,56 @@ def scenario_at(scenario: Any, parameter: str, value: float) -> Any:
     raise SweepError(f"unknown parameter {parameter!r}; valid choices: {list(SWEEP_PARAMETERS)}")
 
 
-def _range(scenario: Any, parameter: str) -> tuple[float, float]:
-    """(easy end, hard end) of the sweep."""
-    if parameter == "severity":
-        return 0.0, 1.0
+def _own_airspeed(scenario: Any) -> float:
+    """The calibrated airspeed of ``scenario``'s condition, kt (to 0.1 kt)."""
     from ftfc_gym.aircraft.atmosphere import vcas_from_mach
-    from ftfc_gym.aircraft.conditions import VCAS_RANGE_KTS
     from ftfc_gym.units import KT
 
     fc = scenario.flight_condition
     own = (fc.vcas_kts if fc.vcas_kts is not None
            else vcas_from_mach(fc.mach_number, fc.altitude_m) / KT)
-    return round(float(own), 1), float(VCAS_RANGE_KTS[0])
+    return round(float(own), 1)
+
+
+def _range(scenario: Any, parameter: str) -> tuple[float, float]:
+    """(easy end, hard end) of the sweep by default."""
+    if parameter == "severity":
+        return 0.0, 1.0
+    from ftfc_gym.aircraft.conditions import VCAS_RANGE_KTS
+
+    if scenario.name in AIRSPEED_RANGES_KTS:
+        return AIRSPEED_RANGES_KTS[scenario.name]
+    return _own_airspeed(scenario), float(VCAS_RANGE_KTS[0])
+
+
+def sweep_range(scenario: str, parameter: str,
+                value_range: Sequence[float] | None = None) -> tuple[float, float]:
+    """(easy end, hard end) of a sweep of catalogue ``scenario`` over ``parameter``: the given
+    ``value_range`` (checked: severity within [0, 1], airspeed within
+    :data:`~ftfc_gym.aircraft.conditions.VCAS_RANGE_KTS`, two different values, the easy one
+    first), else the default (module docstring).
+
+    Raises:
+        SweepError: an unknown parameter or scenario, or a bad ``value_range``.
+    """
+    sc = _check(parameter, scenario)
+    if value_range is None:
+        return _range(sc, parameter)
+    from ftfc_gym.aircraft.conditions import VCAS_RANGE_KTS
+
+    try:
+        vals = [float(v) for v in value_range]
+    except (TypeError, ValueError):
+        vals = []  # refused below
+    lo, hi = (0.0, 1.0) if parameter == "severity" else VCAS_RANGE_KTS
+    # harder is up for severity, down (slower) for airspeed
+    step = 1.0 if parameter == "severity" else -1.0
+    if (len(vals) != 2 or not all(math.isfinite(v) and lo <= v <= hi for v in vals)
+            or (vals[1] - vals[0]) * step <= 0.0):
+        order = "lower then higher" if parameter == "severity" else "faster then slower"
+        raise SweepError(f"--range {list(value_range)}: give two values EASY HARD within "
+                         f"[{lo:g}, {hi:g}] for {parameter}, the easy end first ({order})")
+    return vals[0], vals[1]
 
 
 # --------------------------------------------------------------------------------------------
@@ -285,8 +343,9 @@ def bisect_breaking_point(passes: Callable[[float], bool], easy: float, hard: fl
 # --------------------------------------------------------------------------------------------
 
 def _fly(policy: str, env_id: str, scenario: Any, seed: int,
-         env_kwargs: Mapping[str, Any]) -> tuple[bool, float]:
-    """One episode of ``scenario`` flown by ``policy``: (passed, mean nMAE)."""
+         env_kwargs: Mapping[str, Any]) -> tuple[bool, float, bool | None]:
+    """One episode of ``scenario`` flown by ``policy``: (passed, mean nMAE, whether it started
+    from a trim: the reset's ``info["start_trim"]["feasible"]``, ``None`` if not given)."""
     from ftfc_gym.assessment import assess
     from ftfc_gym.evaluation.episode import assessment_limits, assessment_task, make_env
     from ftfc_gym.evaluation.policies import make_policy
@@ -294,7 +353,10 @@ def _fly(policy: str, env_id: str, scenario: Any, seed: int,
     env = make_env(env_id, scenario, env_kwargs)
     try:
         pol = make_policy(policy, env, None)
-        obs, _ = env.reset(seed=seed)
+        obs, info = env.reset(seed=seed)
+        start_trim = info.get("start_trim")
+        feasible = None if not isinstance(start_trim, Mapping) else bool(
+            start_trim.get("feasible"))
         reset = getattr(pol, "reset", None)
         if callable(reset):
             reset()
@@ -311,7 +373,7 @@ def _fly(policy: str, env_id: str, scenario: Any, seed: int,
                         limits=assessment_limits(env))
     finally:
         env.close()
-    return report.passed, float(report.metrics.get("nmae_mean", math.nan))
+    return report.passed, float(report.metrics.get("nmae_mean", math.nan)), feasible
 
 
 def _evaluate_value(policy: str, env_id: str, scenario: Any, parameter: str, value: float,
@@ -322,10 +384,12 @@ def _evaluate_value(policy: str, env_id: str, scenario: Any, parameter: str, val
     except (ValueError, RuntimeError) as exc:  # no trim, or a condition outside the model
         return SweepPoint(value=value, passed=False, passes=0, episodes=episodes,
                           error=f"{type(exc).__name__}: {exc}")
-    n_pass = sum(p for p, _ in results)
-    nmae = [m for _, m in results if math.isfinite(m)]
+    n_pass = sum(p for p, _, _ in results)
+    nmae = [m for _, m, _ in results if math.isfinite(m)]
+    starts = [f for _, _, f in results]
     return SweepPoint(value=value, passed=n_pass == episodes, passes=n_pass,
-                      episodes=episodes, nmae_mean=float(np.mean(nmae)) if nmae else None)
+                      episodes=episodes, nmae_mean=float(np.mean(nmae)) if nmae else None,
+                      start_feasible=None if None in starts else all(starts))
 
 
 def _settings(policy: str, scenario: str, parameter: str, seed: int, episodes: int,
@@ -359,8 +423,8 @@ def _plant_version(env_kwargs: Mapping[str, Any]) -> str:
 def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = None, *,
           seed: int = 0, episodes: int = 1, env_kwargs: Mapping[str, Any] | None = None,
           env_id: str | None = None, max_evaluations: int = MAX_EVALUATIONS,
-          disturbances: bool = True, progress: Callable[[SweepPoint], None] | None = None
-          ) -> dict[str, Any]:
+          disturbances: bool = True, progress: Callable[[SweepPoint], None] | None = None,
+          value_range: Sequence[float] | None = None) -> dict[str, Any]:
     """Find the breaking point of ``policy`` on catalogue ``scenario`` over ``over``.
 
     Args:
@@ -377,16 +441,20 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
         max_evaluations: bound on the values flown (>= 2).
         disturbances: fly in the campaign disturbances, as ``evaluate``.
         progress: called with every value flown.
+        value_range: (easy end, hard end) of the search; ``None``: the default
+            (:func:`sweep_range`).
 
     Returns:
         the sweep's JSON: the settings, ``plant_version``, ``range`` (easy and hard end),
         ``scenario_value`` (the catalogue scenario's own value), ``points`` (each ``value``,
-        ``passed``, ``passes``, ``episodes``, ``nmae_mean``, ``error``), ``breaking_point``,
-        ``last_passing``, ``resolution``, ``non_monotone``, ``passing_rule``.
+        ``passed``, ``passes``, ``episodes``, ``nmae_mean``, ``error``, ``start_feasible``),
+        ``breaking_point``, ``last_passing``, ``resolution``, ``non_monotone``,
+        ``passing_rule``.
 
     Raises:
         SweepError: an unknown parameter or scenario, a scenario without a graded failure,
-            ``episodes`` < 1, or a ``json_path`` holding another sweep; before anything flies.
+            ``episodes`` < 1, a bad ``value_range``, or a ``json_path`` holding another
+            sweep; before anything flies.
     """
     from ftfc_gym.controllers.registry import check_policy_spec
     from ftfc_gym.envs.factory import check_make_keywords
@@ -407,8 +475,8 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
     settings = _settings(policy, scenario, over, int(seed), int(episodes), env_kwargs or {})
     path = Path(json_path) if json_path is not None else None
     points = _resumed(path, settings)
-    easy, hard = _range(sc, over)
-    own = scenario_severity(sc) if over == "severity" else easy
+    easy, hard = sweep_range(scenario, over, value_range)
+    own = scenario_severity(sc) if over == "severity" else _own_airspeed(sc)
     own = None if own is None else round(float(own), 6)
 
     def document(search: Mapping[str, Any] | None) -> dict[str, Any]:
