@@ -105,6 +105,19 @@ def test_the_faults_of_t0_start_once_at_the_reset_not_again_at_the_first_step():
         env.close()
 
 
+def test_a_delayed_fdi_has_reported_the_old_damage_at_the_reset():
+    env = _env(ABOVE_KTS, fdi_mode="delayed", fdi_latency_s=1.0)
+    try:
+        _, info = env.reset(seed=0)
+        assert list(info["fdi"]["engines_attached"]) == [True, True, False, False]
+        assert list(info["fdi"]["hydraulics"]) == [True, True, False, False]
+        trim = env.unwrapped.trim_action()
+        for _ in range(60):  # past the latency: nothing new to report
+            assert "fdi" not in env.step(trim)[4]
+    finally:
+        env.close()
+
+
 def test_below_the_lowest_trimmable_speed_the_start_says_what_is_missing():
     env = _env(BELOW_KTS)
     try:
