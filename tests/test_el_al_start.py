@@ -147,6 +147,22 @@ def test_where_two_engines_cannot_hold_level_flight_the_start_descends_wings_lev
         env.close()
 
 
+def test_a_damaged_start_works_for_any_fault_of_t0_an_engine_failure_say():
+    sc = Scenario(name="engine-out-trimmed", task="rate", condition="FC5",
+                  faults=(EngineFailure(1, 0.0),), duration_s=5.0, start="trimmed-damaged")
+    env = gym.make("ftfc_gym/B747-RateTracking-v1", scenario=sc)
+    try:
+        obs, info = env.reset(seed=0)
+        assert info["start_trim"]["feasible"], info["start_trim"]["reason"]
+        assert list(info["trim"]["engines_running"]) == [False, True, True, True]
+        assert env.unwrapped.layout.channel(obs, "n1_1") < 30.0  # cut off before the start
+        obs = _hold_trim(env, 2.0)
+        phi, p = _bank_and_roll_rate(env, obs)
+        assert abs(phi) < 0.5 * DEG and abs(p) < 0.2 * DEG
+    finally:
+        env.close()
+
+
 def test_a_bad_start_is_refused_naming_the_choices():
     with pytest.raises(ValueError, match="trimmed-healthy.*trimmed-damaged"):
         Scenario(name="x", faults=el_al_1862(0.0), start="damaged")

@@ -719,8 +719,9 @@ def trim_in_place(plant: Plant, faults: FaultSchedule | Sequence[Fault] | Fault 
         plant: the plant, trimmed healthy at ``healthy.condition`` and then given its faults.
         faults: the faults acting at the start (their onsets are ignored).
         healthy: the healthy trim of ``plant`` at the condition, just before the faults.
-        controlled: the effectors commanded during the episode (``None``: all); the others
-            stay at their positions in ``healthy``.
+        controlled: the effectors commanded during the episode (``None``: all); the other
+            surfaces stay at their positions in ``healthy`` (the running engines' throttles are
+            unknowns whatever it says, as in :func:`analyse`).
         common_throttle: one throttle for every running engine.
         free_flight_path_if_needed: take the feasible trim with the flight path free where the
             condition's flight path has none.

@@ -16,9 +16,10 @@ How the episode starts follows the scenario's ``start``
   jam or lose their hydraulics stay), then the faults of t = 0 start at the reset
   (:meth:`~ftfc_gym.envs.fault_timeline.FaultTimeline.start_at_reset`) and the damaged
   aircraft is trimmed wings level at the condition's airspeed and flight path with what it has
-  left (:func:`~ftfc_gym.aircraft.feasibility.trim_in_place`): the effectors the episode
-  commands (the action's, and the engines when the env's autothrottle holds them, then at one
-  common throttle), the others where the healthy trim left them. Where the thrust does not
+  left (:func:`~ftfc_gym.aircraft.feasibility.trim_in_place`): the surfaces the episode
+  commands (the action's; the others stay where the healthy trim left them) and the throttles
+  of the running engines (one common throttle when the env's autothrottle commands them, each
+  its own otherwise: the policy's, or held at the trim). Where the thrust does not
   hold the condition's flight path, the flight path is the one it holds (the aircraft descends
   or climbs, wings level). The episode starts from that state: surface positions, thrust,
   attitude, zero body rates and the trim's sideslip. Where no trim exists (below the lowest
