@@ -5,8 +5,10 @@ For each airspeed and flap setting the ``el-al-1862-approach`` scenario is flown
 condition's airspeed replaced, for a few seeds (light turbulence, so that seeds differ). Loss of
 control is any termination (bank, attitude, stall, envelope); an episode holds wings level when
 it is not terminated and its bank stays within :data:`WINGS_LEVEL_RAD` after
-:data:`SETTLE_S` (the separation strikes a healthy trim at t = 0, so the first seconds are an
-upset). This is the controller-side counterpart of
+:data:`SETTLE_S`. ``--start`` chooses how an episode begins: ``trimmed-damaged`` (the
+scenario's own, the damaged aircraft trimmed with its damage where it can be) or
+``trimmed-healthy`` (the separation strikes a healthy trim at t = 0, so the first seconds are an
+upset; the table of ``docs/el-al-1862.md`` labelled so). This is the controller-side counterpart of
 ``benchmarks/el_al_controllability.py`` (trim alone)::
 
     PYTHONPATH=. python benchmarks/el_al_fly.py --policy conventional --json el_al_fly.json
@@ -38,12 +40,13 @@ WINGS_LEVEL_RAD = math.radians(10.0)
 
 
 def fly(policy: str, vcas_kts: float, flap_deg: float, seed: int, effectors: str = "paper",
-        turbulence: str = "light") -> dict[str, Any]:
-    """One episode of the approach at ``vcas_kts`` (kt) and ``flap_deg`` (deg)."""
+        turbulence: str = "light", start: str = "trimmed-damaged") -> dict[str, Any]:
+    """One episode of the approach at ``vcas_kts`` (kt) and ``flap_deg`` (deg), begun as
+    ``start`` says (``Scenario.start``)."""
     base = get_scenario("el-al-1862-approach")
     sc = base.replace(name=f"el-al-1862-approach-{vcas_kts:g}kt-flaps{flap_deg:g}",
                       condition=el_al_approach_condition(vcas_kts, flap_deg),
-                      disturbances=Disturbances(turbulence=turbulence))
+                      disturbances=Disturbances(turbulence=turbulence), start=start)
     env = gym.make(ENV_ID, scenario=sc, plant_version="v1", effectors=effectors)
     try:
         pol = make_policy(policy, env)
@@ -75,13 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", default="conventional")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--effectors", default="paper", choices=("paper", "all"))
+    ap.add_argument("--start", default="trimmed-damaged",
+                    choices=("trimmed-damaged", "trimmed-healthy"))
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
     rows = []
     for flap in FLAPS_DEG:
         for v in SPEEDS_KTS:
             for seed in range(args.seeds):
-                r = fly(args.policy, v, flap, seed, args.effectors)
+                r = fly(args.policy, v, flap, seed, args.effectors, start=args.start)
                 rows.append(r)
                 print(json.dumps(r), file=sys.stderr)
     out = {"policy": args.policy, "plant_version": "v1", "effectors": args.effectors,

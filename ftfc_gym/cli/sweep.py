@@ -100,6 +100,6 @@ def add_parser(sub: Any) -> None:
                    help="most values flown (default: %(default)s)")
     p.add_argument("--range", type=float, nargs=2, default=None, metavar=("EASY", "HARD"),
                    help="the values the search runs between, easy end first (default: "
-                        "severity 0 1; airspeed the scenario's own bracket, or its own speed "
-                        "down to the model's lowest)")
+                        "%(default)s, which is severity 0 1 and for airspeed the scenario's "
+                        "own bracket, or its own speed down to the model's lowest)")
     p.set_defaults(func=_sweep)
