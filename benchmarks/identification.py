@@ -51,7 +51,12 @@ import gymnasium as gym  # noqa: E402
 import ftfc_gym.envs  # noqa: E402,F401  (registers the IDs)
 from ftfc_gym.aircraft.aero_model import SCHEDULE_NAMES, AeroModel  # noqa: E402
 from ftfc_gym.assessment import assess  # noqa: E402
-from ftfc_gym.assessment.metrics import nmae, nmae_floor, summary_metrics  # noqa: E402
+from ftfc_gym.assessment.metrics import (  # noqa: E402
+    nmae,
+    nmae_floor,
+    relative_settling_time,  # noqa: E402
+    summary_metrics,
+)
 from ftfc_gym.controllers.adaptive.ekf import (  # noqa: E402
     STATE_NAMES,
     StateReconstructor,
@@ -141,16 +146,6 @@ def _nmae_after(traj: Any, t0: float) -> float:
     sel = traj.time >= t0
     return float(np.mean([nmae(traj.channel(f"ref/{c}")[sel], traj.channel(c)[sel],
                                nmae_floor(c)) for c in "pqr"]))
-
-
-def settling_time(t: np.ndarray, v: np.ndarray, tol: float = CONVERGED) -> float | None:
-    """First time after which ``v`` stays within ``tol`` (relative) of its final value, s
-    (``None`` when the final value is zero)."""
-    final = float(v[-1])
-    if final == 0.0:
-        return None
-    outside = np.flatnonzero(np.abs(v - final) > tol * abs(final))
-    return float(t[0]) if outside.size == 0 else float(t[min(outside[-1] + 1, len(t) - 1)])
 
 
 # --- 1. step 1 on the plant ------------------------------------------------------------------
@@ -297,7 +292,7 @@ def compare(scenarios: Sequence[str] = SCENARIOS, seeds: Sequence[int] = REPORT_
                 "passed_id": b["passed"], "survived": bool(a["survived"] and b["survived"]),
                 "factors_id": b["identification"]["factors"],
                 "estimates": {n: b["identification"]["estimates"][f"Cm.{n}"] for n in _CM},
-                "settling_s": {n: settling_time(h["t"], h["values"][:, i])
+                "settling_s": {n: relative_settling_time(h["t"], h["values"][:, i], CONVERGED)
                                for n, i in _CM.items()}}
             truth = _truth_increments(b)
             if truth is not None:
@@ -465,7 +460,7 @@ def figure_blind_loe(seed: int, path: Path) -> dict[str, Any]:
 
 
 def _settle_after(t: np.ndarray, v: np.ndarray) -> float | None:
-    s = settling_time(t, v)
+    s = relative_settling_time(t, v, CONVERGED)
     return None if s is None else s - FAULT_ONSET_S
 
 

@@ -45,6 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import gymnasium as gym  # noqa: E402
 
 import ftfc_gym.envs  # noqa: E402,F401  (registers the IDs)
+from ftfc_gym.assessment.metrics import relative_settling_time  # noqa: E402
 from ftfc_gym.controllers.registry import make_policy  # noqa: E402
 from ftfc_gym.envs.scenarios import get_scenario  # noqa: E402
 from ftfc_gym.evaluation.compare import campaign_env_kwargs  # noqa: E402
@@ -193,16 +194,6 @@ def figure(faulty: dict[str, Any], nominal: dict[str, Any], path: Path,
     plt.close(fig)
 
 
-def settling_time(t: np.ndarray, v: np.ndarray, tol: float = CONVERGED) -> float | None:
-    """First time after which ``v`` stays within ``tol`` (relative) of its final value, s
-    (``None`` when the final value is zero)."""
-    final = float(v[-1])
-    if final == 0.0:
-        return None
-    outside = np.flatnonzero(np.abs(v - final) > tol * abs(final))
-    return float(t[0]) if outside.size == 0 else float(t[min(outside[-1] + 1, len(t) - 1)])
-
-
 def _rms_error(flight: dict[str, Any], t0: float, t1: float) -> dict[str, float]:
     sel = (flight["t"] >= t0) & (flight["t"] < t1)
     err = np.degrees(flight["pqr"][sel] - flight["ref"][sel])
@@ -227,7 +218,8 @@ def mismatched_fig2(duration_s: float, mismatch: Any = None, onboard_model: str 
         i = PARAMETER_NAMES.index(n)
         v = h["values"][:, i]
         # an increment that ends inside a fifth of its prior std carries no transient
-        settle[n] = (settling_time(h["t"], v) if abs(float(v[-1])) > 0.2 * prior[i]
+        settle[n] = (relative_settling_time(h["t"], v, CONVERGED)
+                     if abs(float(v[-1])) > 0.2 * prior[i]
                      else None)
     # the transient: until the bias, static-stability and control increments have settled
     # (Cm.q is informed only on the doublets' edges, so it settles doublet by doublet; its
@@ -240,7 +232,7 @@ def mismatched_fig2(duration_s: float, mismatch: Any = None, onboard_model: str 
     for n in settle:
         i = PARAMETER_NAMES.index(n)
         v = h["values"][first, i]
-        settle_first[n] = (settling_time(h["t"][first], v)
+        settle_first[n] = (relative_settling_time(h["t"][first], v, CONVERGED)
                            if v.size and abs(float(v[-1])) > 0.2 * prior[i] else None)
     trans_first = max((settle_first[n] or 0.0 for n in TRANSIENT_TERMS), default=0.0)
     out = {"mismatch": mis, "onboard_model": onboard_model or "default",

@@ -521,3 +521,14 @@ def test_the_like_for_like_nmae_floors_at_10_deg_on_the_attitude_task():
     assert m["nmae_dvk_mean"] == pytest.approx(0.1 / 3)  # 1 deg over 10 deg, mean of three
     rate_only = summary_metrics(Trajectory(time=t, channels={"p": 0 * t, "ref/p": 0 * t}))
     assert "nmae_dvk_mean" not in rate_only
+
+
+def test_relative_settling_time_is_when_values_stay_near_their_final_value():
+    from ftfc_gym.assessment.metrics import relative_settling_time
+
+    t = np.arange(0.0, 10.0, 0.5) + 100.0
+    v = np.where(t < 104.0, 2.0, 1.0)
+    v[t == 106.0] = 1.2  # one more excursion past the 10 % band
+    assert relative_settling_time(t, v, 0.1) == pytest.approx(106.5)
+    assert relative_settling_time(t, np.ones_like(t), 0.1) == pytest.approx(100.0)
+    assert relative_settling_time(t, np.zeros_like(t), 0.1) is None

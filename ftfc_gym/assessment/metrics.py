@@ -32,6 +32,7 @@ from ftfc_gym.assessment.trajectory import (
 )
 
 __all__ = [
+    "relative_settling_time",
     "DVK_FLOOR_RAD",
     "DVK_STATES",
     "NMAE_FLOORS",
@@ -226,6 +227,19 @@ def time_to_stay_within(time: np.ndarray, deviation: np.ndarray, band: float, st
     if float(t[-1]) - t_in < min_hold_s:
         return None
     return result
+
+
+def relative_settling_time(time: np.ndarray, values: np.ndarray, tol: float) -> float | None:
+    """The time (s, on ``time``'s clock) from which ``values`` stay within ``tol`` (a fraction)
+    of their final value to the end of the record, e.g. when an estimate has converged;
+    ``None`` when the final value is zero (no relative band)."""
+    v = np.asarray(values, dtype=float)
+    final = float(v[-1])
+    if final == 0.0:
+        return None
+    t0 = float(np.asarray(time, dtype=float)[0])
+    after = time_to_stay_within(time, v - final, tol * abs(final), t0)
+    return None if after is None else t0 + after
 
 
 RECOVERY_HOLD_S = 5.0
