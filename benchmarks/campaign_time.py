@@ -1,6 +1,6 @@
 """Estimate the benchmark campaign's wall time from the CPU time of single episodes.
 
-    python benchmarks/campaign_time.py --scenarios nominal,hydraulic-loss --json /tmp/ct.json
+    python benchmarks/campaign_time.py --scenarios nominal,hydraulic-loss-1-4 --json /tmp/ct.json
 
 Flies one episode (seed 0, campaign disturbances) of every policy in ``--policies`` on every
 scenario in ``--scenarios`` (default: every fixed scenario) in this process, one after the

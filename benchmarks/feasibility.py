@@ -49,7 +49,7 @@ LABELS: dict[str, tuple[str, str]] = {
         "at full onset (-12 deg) no trim balances the pitch; trims exist down to -10 deg, with "
         "the pitch margin 0.38 at -6, 0.09 at -9 and 0 at -10 deg: at 0.2 deg/s from the "
         "trim's -1.6 deg that is the last 5 s of the 60 s episode, a survival case there"),
-    "hydraulic-loss": (
+    "hydraulic-loss-1-4": (
         "open challenge",
         "trimmable with the floating elevators and the stabiliser; pitch margin below"),
     "icing": ("open challenge", "trimmable with the iced aerodynamics; margins below"),

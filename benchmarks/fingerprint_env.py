@@ -45,7 +45,7 @@ from ftfc_gym.evaluation.episode import assessment_limits, assessment_task, make
 from ftfc_gym.evaluation.policies import make_policy
 
 POLICIES = ("zero", "conventional", "ndi-pinv", "ndi-mpc")
-SCENARIOS = ("nominal", "hydraulic-loss", "aggressive-roll-pitch-reduced-fc6",
+SCENARIOS = ("nominal", "hydraulic-loss-1-4", "aggressive-roll-pitch-reduced-fc6",
              "nominal-attitude", "altitude-change", "el-al-1862", "aileron-loe-30",
              "engine-failure", "blind-elevator-loe")
 DIGESTS = ("obs", "action", "reward", "info", "trajectory", "report")

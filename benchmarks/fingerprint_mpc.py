@@ -5,7 +5,7 @@
     python benchmarks/fingerprint_mpc.py --out /tmp/t_new --timing 3     # CPU per simulated s
 
 Flies ``ndi-mpc`` and ``ndi-pinv`` (seeds 0 and 1, the campaign's disturbances,
-:func:`~ftfc_gym.evaluation.compare.campaign_env_kwargs`) on ``nominal``, ``hydraulic-loss``,
+:func:`~ftfc_gym.evaluation.compare.campaign_env_kwargs`) on ``nominal``, ``hydraulic-loss-1-4``,
 ``elevator-stuck``, ``aggressive-roll-pitch-reduced-fc6`` and the first 20 s of
 ``nominal-attitude``, and records per episode: sha256 of the actions and of the observed state,
 sha256 of ``ndi-mpc``'s own float64 commands (``NdiMpcCore.step``'s ``u_cmd``, rad) and of its
@@ -45,7 +45,7 @@ from ftfc_gym.evaluation.policies import make_policy  # noqa: E402
 
 SCENARIOS: dict[str, float | None] = {
     "nominal": None,
-    "hydraulic-loss": None,
+    "hydraulic-loss-1-4": None,
     "elevator-stuck": None,
     "aggressive-roll-pitch-reduced-fc6": None,
     "nominal-attitude": 20.0,
@@ -176,7 +176,7 @@ def compare(new: list[dict[str, Any]], new_cmd: dict[str, np.ndarray], base_dir:
     return lines, ok_all
 
 
-TIMING_SCENARIOS = ("nominal", "hydraulic-loss", "elevator-stuck",
+TIMING_SCENARIOS = ("nominal", "hydraulic-loss-1-4", "elevator-stuck",
                     "aggressive-roll-pitch-reduced-fc6")
 
 

@@ -61,7 +61,7 @@ THROTTLES = ((0.0, 0.25, 0.5, 0.75), (1.0, 0.9, 0.6, 0.4))
 SETTLE_S = 25.0
 _DEG = math.pi / 180.0
 FLY_SCENARIOS = ("nominal", "nominal-attitude", "uncertain-aero", "engine-failure",
-                 "rudder-hardover", "rudder-hardover-fc8", "hydraulic-loss-fc6")
+                 "rudder-hardover", "rudder-hardover-fc8", "hydraulic-loss-1-4-fc6")
 FLY_POLICIES = ("ndi-mpc", "indi")
 VARIANTS = ("plant-tables", "fit", "fit+n1")
 _PRIVILEGED = ("thrust_1", "thrust_2", "thrust_3", "thrust_4", "alphadot")

@@ -249,12 +249,12 @@ def test_the_survival_bar_is_missed_by_an_agent_that_survives_in_an_upset():
              "episodes": 5},
             {"scenario": "rudder-hardover", "nmae_mean": 0.26, "survived": 3, "held": 0,
              "episodes": 3},
-            {"scenario": "hydraulic-loss", "nmae_mean": 0.05, "survived": 2, "held": 2,
+            {"scenario": "hydraulic-loss-1-4", "nmae_mean": 0.05, "survived": 2, "held": 2,
              "episodes": 3}]
     bar = next(b for b in _bars(AGENTS["ppo-rate-nofdi"], rows, 0.1)
                if b["bar"].startswith("survives"))
     assert not bar["met"]
-    assert bar["measured"] == ("departed in ['hydraulic-loss']; left the flight envelope in "
+    assert bar["measured"] == ("departed in ['hydraulic-loss-1-4']; left the flight envelope in "
                                "['rudder-hardover']")
     held = [{**r, "survived": r["episodes"], "held": r["episodes"]} for r in rows]
     bar = next(b for b in _bars(AGENTS["ppo-rate-nofdi"], held, 0.1)

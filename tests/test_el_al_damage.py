@@ -118,7 +118,7 @@ def _expected_lost(lost: set[int]) -> set[str]:
 
 
 @pytest.mark.parametrize("faults", [el_al_1862(onset_s=0.0), (HydraulicLoss((3, 4), 0.0),)],
-                         ids=["separation", "hydraulic-loss"])
+                         ids=["separation", "hydraulic-loss-1-4"])
 def test_losing_systems_3_and_4_leaves_exactly_the_maps_panels(faults):
     _, layer, _ = _fly("v1", faults, 0.1)
     not_normal = {e.name for e in EFFECTORS if e.group not in ("engine",)

@@ -34,7 +34,7 @@ def test_ids_registered_and_listed():
     assert [e["id"] for e in info["env_ids"]] == list(ENV_IDS)
     names = {s["name"] for s in info["scenarios"]}
     for required in ("nominal", "stabiliser-runaway", "elevator-stuck", "aileron-stuck",
-                     "rudder-hardover", "hydraulic-loss", "engine-failure", "el-al-1862",
+                     "rudder-hardover", "hydraulic-loss-1-4", "engine-failure", "el-al-1862",
                      "random-faults"):
         assert required in names
 

@@ -28,7 +28,7 @@ EXPECTED = {
     "elevator-stuck": ("theta", -1),      # left elevators trailing edge down: nose down
     "aileron-stuck": ("phi", +1),         # left inboard aileron down: roll right
     "rudder-hardover": ("psi", -1),       # rudder trailing edge left: nose left
-    "hydraulic-loss": ("theta", +1),      # elevators float trailing edge up: nose up
+    "hydraulic-loss-1-4": ("theta", +1),      # elevators float trailing edge up: nose up
     "engine-failure": ("psi", -1),        # left engine out: yaw left
     "el-al-1862": ("phi", +1),            # right engines gone, right wing damaged: roll right
 }

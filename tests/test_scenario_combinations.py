@@ -48,7 +48,7 @@ def test_envelope_variants_fly_the_fc5_hard_over_elsewhere():
 def test_combinations_hold_the_faults_their_names_promise():
     kinds = {n: {type(f) for f in get_scenario(n).fault_list()} for n in _names()}
     assert kinds["rudder-hardover-engine-out"] == {F.RudderHardover, F.EngineFailure}
-    assert kinds["aileron-hardover-hydraulic-loss"] == {F.SurfaceHardover, F.HydraulicLoss}
+    assert kinds["aileron-hardover-hydraulic-loss-2-4"] == {F.SurfaceHardover, F.HydraulicLoss}
     loe = [f.remaining for f in get_scenario("aileron-loe-70-roll").fault_list()]
     assert len(loe) == 4 and all(r == pytest.approx(0.3) for r in loe)
     assert len(get_scenario("aileron-loe-30-roll").fault_list()) == 4

@@ -93,8 +93,8 @@ def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
             "aileron-loe-70-roll)", task="rate", condition="FC5", duration_s=30.0,
             reference=roll_after_fault(),
             fault_fn=faults(*(("LossOfEffectiveness", (e, t0, 0.7)) for e in ailerons))),
-        "aileron-hardover-hydraulic-loss": sc(
-            "aileron-hardover-hydraulic-loss", "FC5, the left inboard aileron hard over to "
+        "aileron-hardover-hydraulic-loss-2-4": sc(
+            "aileron-hardover-hydraulic-loss-2-4", "FC5, the left inboard aileron hard over to "
             "+20 deg and hydraulic systems 2 and 4 lost at t = 10 s (the right inboard "
             "aileron, on 2 and 4, sticks where it is; the outboard ailerons are locked out with "
             "the flaps up), then the 2.5 deg/s roll-rate doublet at 14 s", task="rate",
@@ -107,8 +107,8 @@ def combination_scenarios(faults: Callable[..., Callable[[], tuple[Any, ...]]],
             "envelope)", task="rate", condition=fc, duration_s=30.0,
             fault_fn=faults(("RudderHardover", (t0, 1, upper))))
            for fc, what in ENVELOPE_CONDITIONS.items()},
-        "hydraulic-loss-fc6": sc(
-            "hydraulic-loss-fc6", "FC6 (20,000 ft, Mach 0.65, trim angle of attack 2.5 deg), "
+        "hydraulic-loss-1-4-fc6": sc(
+            "hydraulic-loss-1-4-fc6", "FC6 (20,000 ft, Mach 0.65, trim angle of attack 2.5 deg), "
             "hydraulic systems 1 and 4 lost at t = 10 s: the elevators float and the "
             "stabiliser (systems 2 and 3) is the only pitch effector left", task="rate",
             condition="FC6", duration_s=30.0,

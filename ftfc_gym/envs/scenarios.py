@@ -493,8 +493,8 @@ def _catalogue() -> dict[str, Callable[[], Scenario | ScenarioDistribution]]:
             "what the 11 surfaces can hold on the rate task: every built-in policy departs)",
             task="rate", condition="FC5", duration_s=30.0,
             fault_fn=faults(("RudderHardover", (FAULT_ONSET_S, 1)))),
-        "hydraulic-loss": sc(
-            "hydraulic-loss", "FC5, hydraulic systems 1 and 4 lost at t = 10 s (the elevators "
+        "hydraulic-loss-1-4": sc(
+            "hydraulic-loss-1-4", "FC5, hydraulic systems 1 and 4 lost at t = 10 s (the elevators "
             "float)", task="rate", condition="FC5", duration_s=30.0,
             fault_fn=faults(("HydraulicLoss", ((1, 4), FAULT_ONSET_S)))),
         "engine-failure": sc(

@@ -55,7 +55,7 @@ REFERENCE_SCENARIO: Mapping[str, str] = {"rate": "nominal", "attitude": "nominal
 #: no policy holds it).
 SINGLE_FAULT_RATE_SCENARIOS: tuple[str, ...] = ("stabiliser-runaway", "elevator-stuck",
                                                 "aileron-stuck", "rudder-hardover",
-                                                "hydraulic-loss", "engine-failure")
+                                                "hydraulic-loss-1-4", "engine-failure")
 
 _NMAE_BAR = 0.03
 """The agents' tracking bar: nMAE <= 3 % on ``nominal`` (mean over 5 seeds)."""
