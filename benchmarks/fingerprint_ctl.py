@@ -6,8 +6,8 @@
 (``PYTHONPATH=.`` from the worktree root, so that the worktree's package is the one imported.)
 
 Flies ``--policies`` (default ``conventional,ndi-pinv,ndi-mpc``) on ``--scenarios`` (default
-``nominal``, ``hydraulic-loss-1-4``, ``aggressive-roll-pitch-reduced-fc6``, ``nominal-attitude``) for
-``--seeds`` (default 0 and 1) with the campaign disturbances
+``nominal``, ``hydraulic-loss-1-4``, ``aggressive-roll-pitch-reduced-fc6``,
+``nominal-attitude``) for ``--seeds`` (default 0 and 1) with the campaign disturbances
 (:func:`ftfc_gym.evaluation.compare.campaign_env_kwargs`), each episode cut at
 ``--duration`` s (default 20 s) when the scenario is longer. Per episode it prints and stores
 the sha256 of the action and of the observation arrays (every step), the assessment's metrics
@@ -40,7 +40,8 @@ from ftfc_gym.evaluation.episode import assessment_limits, assessment_task, make
 from ftfc_gym.evaluation.policies import make_policy
 
 POLICIES = ("conventional", "ndi-pinv", "ndi-mpc")
-SCENARIOS = ("nominal", "hydraulic-loss-1-4", "aggressive-roll-pitch-reduced-fc6", "nominal-attitude")
+SCENARIOS = ("nominal", "hydraulic-loss-1-4", "aggressive-roll-pitch-reduced-fc6",
+             "nominal-attitude")
 
 
 def _sha(chunks: list[np.ndarray]) -> str:
