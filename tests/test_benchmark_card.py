@@ -7,6 +7,7 @@ run.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -256,3 +257,49 @@ def test_card_refuses_a_feasibility_file_that_is_not_the_analysis(tmp_path, caps
     assert main(["card", "--results", str(tmp_path), "--feasibility", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "--feasibility" in err and "benchmarks/feasibility.py" in err
+
+
+def _sweep_json(policy, scenario, over, bp, last, rng, rule="a value passes when all 1 "
+                "episode(s) pass every criterion"):
+    return {"policy": policy, "scenario": scenario, "over": over, "points": [],
+            "breaking_point": bp, "last_passing": last, "range": list(rng),
+            "passing_rule": rule, "non_monotone": [], "complete": True}
+
+
+def test_the_card_shows_breaking_points_and_lowest_airspeeds_from_sweep_files(tmp_path):
+    from ftfc_gym.evaluation.benchmark_card import card_markdown, load_sweeps
+
+    folder = tmp_path / "sweeps"
+    folder.mkdir()
+    docs = {"a.json": _sweep_json("ndi-mpc", "elevator-loe-70", "severity", 0.62, 0.6,
+                                  (0, 1)),
+            "b.json": _sweep_json("zero", "elevator-loe-70", "severity", 0.0, None, (0, 1)),
+            "c.json": _sweep_json("ndi-mpc", "el-al-1862-approach", "airspeed", 226.0,
+                                  228.0, (300, 180), "a value passes when all 2 episode(s) "
+                                  "survive inside the flight envelope"),
+            "d.json": _sweep_json("zero", "el-al-1862-approach", "airspeed", 300.0, None,
+                                  (300, 180))}
+    for name, d in docs.items():
+        (folder / name).write_text(json.dumps(d))
+    (folder / "breaking_points.json").write_text('{"parameter": "severity"}')  # not a sweep
+    sweeps = load_sweeps([folder])
+    assert len(sweeps) == 4
+    md = card_markdown([_record("ndi-mpc", "nominal", [True], [0.02])], sweeps=sweeps)
+    severity = md.split("## Breaking points: failure severity")[1].split("## ")[0]
+    assert "| elevator-loe-70 | 0.62 | 0.00 |" in severity
+    airspeed = md.split("## Lowest airspeed passed")[1].split("## ")[0]
+    assert "| el-al-1862-approach | 228 kt (fails at 226) | fails at the easiest (300 kt) |" \
+        in airspeed
+    assert "survive inside the flight envelope" in airspeed and "300 to 180" in airspeed
+
+
+def test_card_refuses_a_sweep_file_that_is_not_a_sweep(tmp_path, capsys):
+    from ftfc_gym.cli.main import main
+
+    bad = tmp_path / "s.json"
+    bad.write_text('{"rows": []}')
+    assert main(["card", "--results", str(tmp_path), "--sweeps", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "--sweeps" in err and "ftfc-gym sweep" in err
+    assert main(["card", "--results", str(tmp_path), "--sweeps", str(tmp_path / "no")]) == 2
+    assert "no such file" in capsys.readouterr().err

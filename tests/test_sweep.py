@@ -111,7 +111,7 @@ def test_a_bad_range_is_refused_naming_what_is_valid(over, bad):
 def test_the_range_and_the_start_of_each_point_reach_the_json(tmp_path, monkeypatch):
     flown: list[tuple[float, float]] = []
 
-    def fly(policy, env_id, sc, seed, kwargs):
+    def fly(policy, env_id, sc, seed, kwargs, judge="all"):
         v = sc.flight_condition.vcas_kts
         flown.append((v, seed))
         return v > 231.0, 0.02, v >= 220.0  # below 220 kt the start is no trim
@@ -142,6 +142,8 @@ def test_the_range_and_the_start_of_each_point_reach_the_json(tmp_path, monkeypa
       "--env-kwargs", '{"nosuch": 1}'], ["nosuch"]),
     (["--policy", "ndi-mpc", "--scenario", "el-al-1862-approach", "--over", "airspeed",
       "--range", "180", "300"], ["--range", "faster then slower"]),
+    (["--policy", "ndi-mpc", "--scenario", "el-al-1862-approach", "--over", "airspeed",
+      "--judge", "wings"], ["'wings'", "all", "control"]),
 ])
 def test_bad_input_exits_2_with_one_line_before_anything_flies(args, words, tmp_path,
                                                                 capsys, monkeypatch):
@@ -159,7 +161,7 @@ def test_bad_input_exits_2_with_one_line_before_anything_flies(args, words, tmp_
 
 # ------------------------------------------------------------------ storing and resuming
 def _fake(threshold: float, flown: list[float]):
-    def evaluate_value(policy, env, sc, over, v, seed, episodes, kwargs):
+    def evaluate_value(policy, env, sc, over, v, seed, episodes, kwargs, judge="all"):
         flown.append(v)
         return sw.SweepPoint(value=v, passed=v < threshold, passes=episodes * (v < threshold),
                              episodes=episodes, nmae_mean=0.01 + v)
@@ -244,3 +246,37 @@ def test_the_breaking_points_script_writes_the_cards_table(benchmark_script, tmp
         script.KINDS.values())
     assert (tmp_path / "breaking_points.png").stat().st_size > 0
     assert "0.50" in (tmp_path / "breaking_points.md").read_text()
+
+
+def test_control_judges_survival_inside_the_envelope_not_tracking():
+    from types import SimpleNamespace as NS
+
+    def report(*failed: tuple[str, str]) -> NS:
+        names = [("tracking_nmae", "tracking"), ("bank_max", "envelope"),
+                 ("survived", "outcome")]
+        crit = tuple(NS(name=n, category=c, passed=(n, c) not in failed) for n, c in names)
+        return NS(criteria=crit, passed=all(c.passed for c in crit),
+                  envelope_kept=all(c.passed for c in crit if c.category == "envelope"))
+
+    tracking_lost = report(("tracking_nmae", "tracking"))
+    assert not sw.judged_passed(tracking_lost, "all")
+    assert sw.judged_passed(tracking_lost, "control")
+    assert not sw.judged_passed(report(("bank_max", "envelope")), "control")
+    assert not sw.judged_passed(report(("survived", "outcome")), "control")
+
+
+def test_the_judge_reaches_the_json_and_a_rerun_with_another_is_refused(tmp_path,
+                                                                        monkeypatch):
+    judges: list[str] = []
+
+    def evaluate_value(policy, env, sc, over, v, seed, episodes, kwargs, judge="all"):
+        judges.append(judge)
+        return sw.SweepPoint(value=v, passed=v > 240.0, passes=int(v > 240.0), episodes=1)
+
+    monkeypatch.setattr(sw, "_evaluate_value", evaluate_value)
+    path = tmp_path / "s.json"
+    out = sw.sweep("conventional", "el-al-1862-approach", "airspeed", path, judge="control")
+    assert set(judges) == {"control"} and out["judge"] == "control"
+    assert "survive inside the flight envelope" in out["passing_rule"]
+    with pytest.raises(sw.SweepError):
+        sw.sweep("conventional", "el-al-1862-approach", "airspeed", path)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,23 +20,27 @@ __all__ = ["add_parser", "card_command"]
 
 def card_command(*, results: str | Path, out_dir: str | Path | None = None,
                  sees_fdi: Mapping[str, bool] | None = None,
-                 feasibility: str | Path | None = None) -> int:
+                 feasibility: str | Path | None = None,
+                 sweeps: Sequence[str | Path] = ()) -> int:
     """Write ``card.md``, ``card.png`` and ``card.json`` of ``results`` (a ``compare --out``
     directory or its ``results.json``) into ``out_dir`` (default: beside ``results.json``)
     and print the card's matrix; ``sees_fdi``: policy -> whether it reads the FDI report, for
     policies whose configuration does not say; ``feasibility``: the JSON of
-    ``benchmarks/feasibility.py``, whose labels the card gives the scenarios no policy passes.
-    Returns the exit status."""
+    ``benchmarks/feasibility.py``, whose labels the card gives the scenarios no policy passes;
+    ``sweeps``: sweep JSON files or folders of them, whose breaking points and lowest
+    airspeeds the card shows. Returns the exit status."""
     from ftfc_gym.evaluation.benchmark_card import (
         card_markdown,
         load_feasibility,
         load_results,
+        load_sweeps,
         write_card,
     )
     from ftfc_gym.evaluation.checks import check_out_dir
     from ftfc_gym.evaluation.summary import RESULTS_FILE, check_summary
 
     rows = load_feasibility(feasibility) if feasibility is not None else None
+    swept = load_sweeps(sweeps)
     src = Path(results)
     if not src.exists():
         raise UserInputError(f"--results {str(src)!r}: no such file or folder; give a "
@@ -49,11 +53,11 @@ def card_command(*, results: str | Path, out_dir: str | Path | None = None,
                     kinds=(ValueError, OSError, KeyError, TypeError, AttributeError)):
         records = load_results(src)
         warnings = check_summary(src / RESULTS_FILE if src.is_dir() else src)
-        text = card_markdown(records, sees_fdi, feasibility=rows)
+        text = card_markdown(records, sees_fdi, feasibility=rows, sweeps=swept)
     for w in warnings:
         print(f"ftfc-gym card: warning: {w}", file=sys.stderr)
     out = check_out_dir(out_dir if out_dir else (src if src.is_dir() else src.parent))
-    files = write_card(records, out, sees_fdi, feasibility=rows)
+    files = write_card(records, out, sees_fdi, feasibility=rows, sweeps=swept)
     print(text.split("\n## Per cell")[0])
     print("wrote " + ", ".join(str(f) for f in files))
     return 0
@@ -65,7 +69,7 @@ def _card(args: argparse.Namespace) -> int:
     with user_input():
         sees = parse_sees_fdi(args.sees_fdi)
     return card_command(results=args.results, out_dir=args.out, sees_fdi=sees,
-                        feasibility=args.feasibility)
+                        feasibility=args.feasibility, sweeps=args.sweeps or ())
 
 
 def add_parser(sub: Any) -> None:
@@ -80,4 +84,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--feasibility", default=None,
                    help="the JSON of benchmarks/feasibility.py: labels for the scenarios no "
                         "policy passes (default: %(default)s, none)")
+    p.add_argument("--sweeps", nargs="+", default=None, metavar="PATH",
+                   help="ftfc-gym sweep JSON files, or folders of them (benchmarks/"
+                        "breaking_points.py's sweeps/): the card shows their breaking points "
+                        "and lowest airspeeds (default: %(default)s, none)")
     p.set_defaults(func=_card)

@@ -52,7 +52,7 @@ def sweep_command(args: argparse.Namespace) -> int:
             out = sweep(args.policy, args.scenario, args.over, path, seed=args.seed,
                         episodes=args.episodes, env_kwargs=env_kwargs,
                         max_evaluations=args.max_evaluations, progress=show,
-                        value_range=args.range)
+                        value_range=args.range, judge=args.judge)
     except KeyboardInterrupt:
         print(f"\nftfc-gym sweep: interrupted; the values flown are kept in {path} and the "
               "same command resumes", file=sys.stderr)
@@ -77,7 +77,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """Add the ``sweep`` subcommand to the subparsers ``sub``."""
-    from ftfc_gym.evaluation.sweep import MAX_EVALUATIONS, SWEEP_PARAMETERS
+    from ftfc_gym.evaluation.sweep import JUDGES, MAX_EVALUATIONS, SWEEP_PARAMETERS
 
     p = sub.add_parser("sweep", help="bisect a scenario parameter to the policy's breaking "
                                      "point", description=__doc__,
@@ -98,6 +98,10 @@ def add_parser(sub: Any) -> None:
                         "'{\"plant_version\": \"v1\"}' (default: %(default)s)")
     p.add_argument("--max-evaluations", type=int, default=MAX_EVALUATIONS, metavar="K",
                    help="most values flown (default: %(default)s)")
+    p.add_argument("--judge", default="all", metavar="|".join(JUDGES),
+                   help="what makes an episode pass: every criterion (all) or control kept, "
+                        "survival inside the flight envelope whatever the tracking (control: "
+                        "the lowest controllable airspeed) (default: %(default)s)")
     p.add_argument("--range", type=float, nargs=2, default=None, metavar=("EASY", "HARD"),
                    help="the values the search runs between, easy end first (default: "
                         "%(default)s, which is severity 0 1 and for airspeed the scenario's "

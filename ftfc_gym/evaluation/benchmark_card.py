@@ -402,11 +402,13 @@ def unpassed_lines(results: Sequence[Mapping[str, Any]],
 def card_markdown(results: Sequence[Mapping[str, Any]],
                   sees_fdi: Mapping[str, bool] | None = None, title: str = "Benchmark card",
                   image: str | None = None,
-                  feasibility: Mapping[str, Mapping[str, Any]] | None = None) -> str:
+                  feasibility: Mapping[str, Mapping[str, Any]] | None = None,
+                  sweeps: Sequence[Mapping[str, Any]] = ()) -> str:
     """The card as markdown: the scenario x policy matrix (pass rate, nMAE mean ± std over
     seeds), which policies read the FDI report, the scenarios no policy passes with their
     feasibility (``feasibility``: scenario -> row of ``benchmarks/feasibility.py``'s JSON),
-    the separating-scenario counts, and per cell the 95 % interval and the criteria that
+    the sweeps' breaking points and lowest airspeeds (``sweeps``: :func:`load_sweeps`), the
+    separating-scenario counts, and per cell the 95 % interval and the criteria that
     failed."""
     scenarios, policies, cells = _matrix(results)
     if not cells:
@@ -430,6 +432,7 @@ def card_markdown(results: Sequence[Mapping[str, Any]],
         row = [_cell_text(cells[(s, p)]) if (s, p) in cells else "–" for p in policies]
         lines.append(f"| {s} | " + " | ".join(row) + " |")
     lines += unpassed_lines(results, feasibility)
+    lines += sweep_lines(sweeps)
     lines += ["", "Which policies read the FDI report (the `fdi` observation key):", ""]
     lines += [f"- `{p}`: {fdi_use(results, p, sees_fdi)}" for p in policies]
     lines += ["", "Scenarios that separate two policies (the first passes, the second fails; "
@@ -580,6 +583,73 @@ def card_heatmap(results: Sequence[Mapping[str, Any]], path: str | Path,
     return atomic_write_bytes(Path(path), buf.getvalue())
 
 
+def load_sweeps(paths: Sequence[str | Path]) -> list[dict[str, Any]]:
+    """The sweep JSONs (``ftfc-gym sweep --json``, ``benchmarks/breaking_points.py``'s
+    ``sweeps/``) in ``paths``: files, or folders whose ``*.json`` files are read in name
+    order (the folder's other JSON files are skipped).
+
+    Raises:
+        UserInputError: a path that does not exist, or a file given by name that is not a
+            sweep's JSON (named)."""
+    from ftfc_gym.errors import UserInputError
+
+    def read(path: Path) -> dict[str, Any] | None:
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise UserInputError(f"--sweeps {str(path)!r}: cannot read it ({exc})") from None
+        ok = isinstance(data, dict) and {"policy", "scenario", "over", "points"} <= set(data)
+        return data if ok else None
+
+    out: list[dict[str, Any]] = []
+    for given in paths:
+        path = Path(given)
+        if path.is_dir():
+            out += [d for f in sorted(path.glob("*.json")) if (d := read(f)) is not None]
+        elif path.is_file():
+            data = read(path)
+            if data is None:
+                raise UserInputError(f"--sweeps {str(path)!r}: not the JSON of a sweep "
+                                     "(ftfc-gym sweep --json)")
+            out.append(data)
+        else:
+            raise UserInputError(f"--sweeps {str(path)!r}: no such file or folder")
+    return out
+
+
+def sweep_lines(sweeps: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The card's sections of sweep results: the breaking severity per graded failure kind
+    (GTM resilience studies' margin, Matsutani et al. 2009) and the lowest airspeed each
+    policy passes, per scenario; each says how a value passes."""
+    from ftfc_gym.evaluation.sweep import (
+        breaking_point_markdown,
+        breaking_point_table,
+        lowest_passing_markdown,
+    )
+
+    lines: list[str] = []
+    for over, title, fmt in (("severity", "Breaking points: failure severity",
+                              breaking_point_markdown),
+                             ("airspeed", "Lowest airspeed passed", lowest_passing_markdown)):
+        group = [s for s in sweeps if s.get("over") == over]
+        if not group:
+            continue
+        rules = sorted({str(s.get("passing_rule", "")) for s in group})
+        ranges = sorted({tuple(s.get("range") or ()) for s in group})
+        lines += ["", f"## {title}", "",
+                  ("The severity (0: no failure, 1: the failure at its full magnitude) at "
+                   "which each policy first fails, found by `ftfc-gym sweep --over severity`; "
+                   "`passes all`: it passes at full severity."
+                   if over == "severity" else
+                   "The lowest calibrated airspeed at which each policy passes, found by "
+                   "`ftfc-gym sweep --over airspeed` from the fast end of the range down."),
+                  f"Range{'s' if len(ranges) > 1 else ''}: "
+                  + "; ".join(" to ".join(f"{v:g}" for v in r) for r in ranges)
+                  + ". " + " ".join(r[0].upper() + r[1:] + "." for r in rules if r), "",
+                  fmt(breaking_point_table(group)).rstrip("\n")]
+    return lines
+
+
 def load_feasibility(path: str | Path) -> dict[str, dict[str, Any]]:
     """``benchmarks/feasibility.py``'s JSON as scenario -> row.
 
@@ -598,10 +668,12 @@ def load_feasibility(path: str | Path) -> dict[str, dict[str, Any]]:
 
 def write_card(results: Sequence[Mapping[str, Any]] | str | Path, out_dir: str | Path,
                sees_fdi: Mapping[str, bool] | None = None, name: str = "card",
-               feasibility: Mapping[str, Mapping[str, Any]] | None = None) -> list[Path]:
+               feasibility: Mapping[str, Mapping[str, Any]] | None = None,
+               sweeps: Sequence[Mapping[str, Any]] = ()) -> list[Path]:
     """Write ``<name>.md``, ``<name>.png`` and ``<name>.json`` (the cell statistics) into
     ``out_dir`` from a results list or a ``results.json`` path, with the feasibility rows
-    (:func:`load_feasibility`) if given; returns the paths."""
+    (:func:`load_feasibility`) and sweep results (:func:`load_sweeps`) if given; returns the
+    paths."""
     from ftfc_gym.evaluation.store import atomic_write_bytes
 
     res = load_results(results) if isinstance(results, (str, Path)) else list(results)
@@ -609,7 +681,8 @@ def write_card(results: Sequence[Mapping[str, Any]] | str | Path, out_dir: str |
     png = card_heatmap(res, out / f"{name}.png", sees_fdi)
     md = atomic_write_bytes(out / f"{name}.md",
                             card_markdown(res, sees_fdi, image=png.name,
-                                          feasibility=feasibility).encode("utf-8"))
+                                          feasibility=feasibility,
+                                          sweeps=sweeps).encode("utf-8"))
     _, _, cells = _matrix(res)
     stats = [c.to_dict() for c in cells.values()]
     js = atomic_write_bytes(out / f"{name}.json",

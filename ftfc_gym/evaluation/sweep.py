@@ -43,11 +43,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["AIRSPEED_RANGES_KTS", "GRID_POINTS", "SWEEP_PARAMETERS", "SweepError", "SweepPoint",
+__all__ = ["AIRSPEED_RANGES_KTS", "GRID_POINTS", "JUDGES", "SWEEP_PARAMETERS", "SweepError",
+           "SweepPoint", "judged_passed", "lowest_passing_markdown",
            "bisect_breaking_point", "graded_faults", "graded_scenarios", "scenario_at",
            "scenario_severity", "sweep", "sweep_range"]
 
 SWEEP_PARAMETERS: tuple[str, ...] = ("severity", "airspeed")
+JUDGES: tuple[str, ...] = ("all", "control")
+"""What makes an episode of a sweep pass: every criterion, or control kept (survival inside the
+flight envelope), see :func:`judged_passed`."""
 """What :func:`sweep` can sweep."""
 GRID_POINTS = 5
 """Values of the first, coarse pass (ends included)."""
@@ -342,10 +346,22 @@ def bisect_breaking_point(passes: Callable[[float], bool], easy: float, hard: fl
 # flying the values
 # --------------------------------------------------------------------------------------------
 
+def judged_passed(report: Any, judge: str) -> bool:
+    """Whether an episode's assessment ``report`` passes under ``judge`` (one of
+    :data:`JUDGES`): ``"all"`` every criterion; ``"control"`` the episode survived and kept
+    every envelope criterion (load factor, angle of attack, airspeed, Mach, bank, pitch,
+    ground), whatever its tracking: the aircraft stayed under control."""
+    if judge == "all":
+        return bool(report.passed)
+    survived = all(r.passed for r in report.criteria if r.name == "survived")
+    return bool(report.envelope_kept) and survived
+
+
 def _fly(policy: str, env_id: str, scenario: Any, seed: int,
-         env_kwargs: Mapping[str, Any]) -> tuple[bool, float, bool | None]:
-    """One episode of ``scenario`` flown by ``policy``: (passed, mean nMAE, whether it started
-    from a trim: the reset's ``info["start_trim"]["feasible"]``, ``None`` if not given)."""
+         env_kwargs: Mapping[str, Any], judge: str = "all") -> tuple[bool, float, bool | None]:
+    """One episode of ``scenario`` flown by ``policy``: (passed under ``judge``, mean nMAE,
+    whether it started from a trim: the reset's ``info["start_trim"]["feasible"]``, ``None``
+    if not given)."""
     from ftfc_gym.assessment import assess
     from ftfc_gym.evaluation.episode import assessment_limits, assessment_task, make_env
     from ftfc_gym.evaluation.policies import make_policy
@@ -373,14 +389,17 @@ def _fly(policy: str, env_id: str, scenario: Any, seed: int,
                         limits=assessment_limits(env))
     finally:
         env.close()
-    return report.passed, float(report.metrics.get("nmae_mean", math.nan)), feasible
+    return (judged_passed(report, judge), float(report.metrics.get("nmae_mean", math.nan)),
+            feasible)
 
 
 def _evaluate_value(policy: str, env_id: str, scenario: Any, parameter: str, value: float,
-                    seed: int, episodes: int, env_kwargs: Mapping[str, Any]) -> SweepPoint:
+                    seed: int, episodes: int, env_kwargs: Mapping[str, Any],
+                    judge: str = "all") -> SweepPoint:
     try:
         sc = scenario_at(scenario, parameter, value)
-        results = [_fly(policy, env_id, sc, seed + k, env_kwargs) for k in range(episodes)]
+        results = [_fly(policy, env_id, sc, seed + k, env_kwargs, judge)
+                   for k in range(episodes)]
     except (ValueError, RuntimeError) as exc:  # no trim, or a condition outside the model
         return SweepPoint(value=value, passed=False, passes=0, episodes=episodes,
                           error=f"{type(exc).__name__}: {exc}")
@@ -393,9 +412,12 @@ def _evaluate_value(policy: str, env_id: str, scenario: Any, parameter: str, val
 
 
 def _settings(policy: str, scenario: str, parameter: str, seed: int, episodes: int,
-              env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    return {"policy": policy, "scenario": scenario, "over": parameter, "seed": seed,
-            "episodes": episodes, "env_kwargs": dict(env_kwargs)}
+              env_kwargs: Mapping[str, Any], judge: str = "all") -> dict[str, Any]:
+    out = {"policy": policy, "scenario": scenario, "over": parameter, "seed": seed,
+           "episodes": episodes, "env_kwargs": dict(env_kwargs)}
+    if judge != "all":  # the settings of an all-criteria sweep keep their old form
+        out["judge"] = judge
+    return out
 
 
 def _resumed(path: Path | None, settings: Mapping[str, Any]) -> dict[float, SweepPoint]:
@@ -407,7 +429,8 @@ def _resumed(path: Path | None, settings: Mapping[str, Any]) -> dict[float, Swee
         raise SweepError(f"--json {str(path)!r} exists but is not a sweep's JSON ({exc}); "
                          "give another path or remove it") from None
     mine = {k: old.get(k) for k in settings}
-    if mine != dict(settings):
+    judged = old.get("judge", "all")  # a sweep of every criterion stores no judge
+    if mine != dict(settings) or judged != settings.get("judge", "all"):
         raise SweepError(f"--json {str(path)!r} holds a sweep with other settings "
                          f"({mine}); give another path or remove it to sweep {dict(settings)}")
     return {float(p["value"]): SweepPoint(**p) for p in old.get("points", [])}
@@ -424,7 +447,7 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
           seed: int = 0, episodes: int = 1, env_kwargs: Mapping[str, Any] | None = None,
           env_id: str | None = None, max_evaluations: int = MAX_EVALUATIONS,
           disturbances: bool = True, progress: Callable[[SweepPoint], None] | None = None,
-          value_range: Sequence[float] | None = None) -> dict[str, Any]:
+          value_range: Sequence[float] | None = None, judge: str = "all") -> dict[str, Any]:
     """Find the breaking point of ``policy`` on catalogue ``scenario`` over ``over``.
 
     Args:
@@ -443,6 +466,9 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
         progress: called with every value flown.
         value_range: (easy end, hard end) of the search; ``None``: the default
             (:func:`sweep_range`).
+        judge: what makes an episode pass, one of :data:`JUDGES` (:func:`judged_passed`):
+            ``"all"`` every criterion, ``"control"`` survival inside the flight envelope (the
+            lowest controllable airspeed of the El Al approach).
 
     Returns:
         the sweep's JSON: the settings, ``plant_version``, ``range`` (easy and hard end),
@@ -464,6 +490,8 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
         raise SweepError(f"--episodes {episodes!r}: give an integer >= 1")
     if isinstance(seed, bool) or int(seed) != seed or seed < 0:
         raise SweepError(f"--seed {seed!r}: give an integer >= 0")
+    if judge not in JUDGES:
+        raise SweepError(f"--judge {judge!r}: valid choices: {list(JUDGES)}")
     sc = _check(over, scenario)
     check_policy_spec(policy)
     kwargs = campaign_env_kwargs(env_kwargs, disturbances)
@@ -472,7 +500,8 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
     except TypeError as exc:
         raise SweepError(str(exc)) from None
     env = env_id or default_env_id(scenario)
-    settings = _settings(policy, scenario, over, int(seed), int(episodes), env_kwargs or {})
+    settings = _settings(policy, scenario, over, int(seed), int(episodes), env_kwargs or {},
+                         judge)
     path = Path(json_path) if json_path is not None else None
     points = _resumed(path, settings)
     easy, hard = sweep_range(scenario, over, value_range)
@@ -484,8 +513,10 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
             **settings, "env_id": env, "plant_version": _plant_version(kwargs),
             "unit": "-" if over == "severity" else "kt CAS", "range": [easy, hard],
             "scenario_value": own,
-            "passing_rule": f"a value passes when all {episodes} episode(s) pass every "
-                            "criterion",
+            "passing_rule": f"a value passes when all {episodes} episode(s) "
+                            + ("pass every criterion" if judge == "all" else
+                               "survive inside the flight envelope (every envelope "
+                               "criterion and survived)"),
             "points": [points[v].to_dict() for v in sorted(points)]}
         doc.update({k: (search or {}).get(k) for k in
                     ("breaking_point", "last_passing", "resolution")})
@@ -496,7 +527,7 @@ def sweep(policy: str, scenario: str, over: str, json_path: str | Path | None = 
     def passes(v: float) -> bool:
         if v not in points:
             points[v] = _evaluate_value(policy, env, sc, over, v, int(seed), int(episodes),
-                                        kwargs)
+                                        kwargs, judge)
             if path is not None:
                 write_json(path, document(None))
             if progress is not None:
@@ -545,6 +576,35 @@ def breaking_point_markdown(table: Mapping[str, Any]) -> str:
                 continue
             bp = c["breaking_point"]
             text = "passes all" if bp is None else f"{bp:.2f}"
+            row.append(text + (" *" if c.get("non_monotone") else ""))
+        lines.append(f"| {sc} | " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def lowest_passing_markdown(table: Mapping[str, Any]) -> str:
+    """An airspeed table (:func:`breaking_point_table` of ``over="airspeed"`` sweeps) as
+    markdown: per scenario and policy the lowest airspeed that passed and the first that
+    failed below it, kt CAS (``holds over the range`` when none failed, ``fails at the
+    easiest`` when the fastest already failed), ``*`` when a slower value passed again."""
+    pols = list(table["policies"])
+    lines = ["| scenario | " + " | ".join(f"`{p}`" for p in pols) + " |",
+             "|---|" + "---|" * len(pols)]
+    for sc in table["scenarios"]:
+        row = []
+        for p in pols:
+            c = table["cells"][sc].get(p)
+            if c is None:
+                row.append("–")
+                continue
+            bp, last = c.get("breaking_point"), c.get("last_passing")
+            if not c.get("complete", True):
+                text = "not finished"
+            elif bp is None:
+                text = "holds over the range"
+            elif last is None:
+                text = f"fails at the easiest ({bp:.0f} kt)"
+            else:
+                text = f"{last:.0f} kt (fails at {bp:.0f})"
             row.append(text + (" *" if c.get("non_monotone") else ""))
         lines.append(f"| {sc} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
