@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ftfc_gym.controllers.agents import AGENTS, agent_path, shipped_agents
+from ftfc_gym.controllers.agents import AGENTS, agent_path, shipped_agents, shipped_contract
 
 __all__ = ["env_id", "env_kwargs", "load", "model_path", "names", "plant_version"]
 
@@ -85,7 +85,7 @@ def env_kwargs(name: str, scenario: str | None = None) -> dict[str, Any]:
     transform = member.get("transform", {})
     if not isinstance(transform, dict) or not isinstance(transform.get("config"), dict):
         raise ValueError(f"agent {name!r}: its checkpoint carries no observation transform")
-    kwargs = {**dict(recipe.env_kwargs), **dict(recipe.contract_kwargs)}
+    kwargs = {**dict(recipe.env_kwargs), **shipped_contract(name)}
     kwargs["scenario"] = scenario if scenario is not None else recipe.scenario
     kwargs.setdefault("plant_version", plant_version(name))
     kwargs["scaled"] = dict(transform)

@@ -12,7 +12,13 @@ import numpy as np
 import pytest
 
 import ftfc_gym.envs  # noqa: F401
-from ftfc_gym.controllers.agents import AGENTS, AGENTS_DIR, agent_path, shipped_agents
+from ftfc_gym.controllers.agents import (
+    AGENTS,
+    AGENTS_DIR,
+    agent_path,
+    shipped_agents,
+    shipped_contract,
+)
 from ftfc_gym.controllers.registry import list_policies, make_policy
 from ftfc_gym.evaluation.records import EvaluationJob
 from ftfc_gym.evaluation.runner import run_episode
@@ -73,7 +79,7 @@ def test_agent_loads_from_the_package_and_is_deterministic(name):
     checkpoint's own model's within float32 rounding (the model computes in float32)."""
     recipe = AGENTS[name]
     env = gym.make(recipe.env_id, **{k: v for k, v in recipe.env_kwargs.items()
-                                     if k == "fdi_mode"}, **recipe.contract_kwargs)
+                                     if k == "fdi_mode"}, **shipped_contract(name))
     try:
         by_name = make_policy(name, env)
         again = make_policy(name, env)
@@ -475,3 +481,24 @@ def test_the_agents_command_line_runs_as_a_module():
     assert done.returncode == 0, done.stderr
     rows = [line for line in done.stdout.splitlines() if line.startswith("| [")]
     assert [r.split("]")[0][3:] for r in rows] == list(shipped_agents())
+
+
+def test_a_shipped_model_flies_the_contract_its_card_records(tmp_path, monkeypatch):
+    """The contract comes from the model's card, so a recipe can move on to plant v1 while the
+    model shipped from its older training still flies the v0 contract it was trained on."""
+    import ftfc_gym.controllers.agents as agents_mod
+    from ftfc_gym.controllers.agents import V0_CONTRACT
+
+    name = "sac-rate-faults"
+    folder = tmp_path / name
+    folder.mkdir()
+    monkeypatch.setattr(agents_mod, "AGENTS_DIR", tmp_path)
+    assert shipped_contract(name) == {}  # nothing shipped: the recipe's defaults
+    (folder / "model.zip").write_bytes(b"")
+    with pytest.raises(ValueError, match="card.json"):
+        shipped_contract(name)
+    (folder / "card.json").write_text(json.dumps({"plant_version": "v0", "env_kwargs": {}}))
+    assert shipped_contract(name) == dict(V0_CONTRACT)
+    (folder / "card.json").write_text(json.dumps(
+        {"plant_version": "v1", "env_kwargs": {"effectors": "paper", "sensor_noise": True}}))
+    assert shipped_contract(name) == {"effectors": "paper"}

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from ftfc_gym.controllers.agents import AGENTS, agent_path
+from ftfc_gym.controllers.agents import AGENTS, agent_path, shipped_contract
 from ftfc_gym.controllers.rl.policy import check_checkpoint, load_checked
 
 pytestmark = pytest.mark.slow  # a subprocess, and the model loads JAX or torch here
@@ -31,10 +31,10 @@ _CHILD = textwrap.dedent("""
     import gymnasium as gym
     import ftfc_gym
 
-    from ftfc_gym.controllers.agents import AGENTS
+    from ftfc_gym.controllers.agents import shipped_contract
 
     name, env_id, fdi = sys.argv[1], sys.argv[2], sys.argv[3]
-    env = gym.make(env_id, fdi_mode=fdi, **AGENTS[name].contract_kwargs)
+    env = gym.make(env_id, fdi_mode=fdi, **shipped_contract(name))
     policy = ftfc_gym.make_policy(name, env)
     obs, _ = env.reset(seed=11)
     observations, actions = [], []
@@ -57,7 +57,7 @@ def test_make_policy_flies_without_torch_or_jax_and_matches_the_model(name):
                          capture_output=True, text=True, timeout=300, check=True)
     data = json.loads(out.stdout.strip().splitlines()[-1])
     assert data["blocked"] == []
-    env = gym.make(recipe.env_id, fdi_mode=fdi, **recipe.contract_kwargs)
+    env = gym.make(recipe.env_id, fdi_mode=fdi, **shipped_contract(name))
     try:
         model = load_checked(check_checkpoint(recipe.algorithm, agent_path(name)), env)
         for obs, action in zip(data["observations"], data["actions"], strict=True):

@@ -125,12 +125,14 @@ def policy_flies(spec: str | PolicySpec, task: str, fdi_mode: str) -> bool:
 
 def policy_env_kwargs(spec: str | PolicySpec) -> dict[str, Any]:
     """The ``gym.make`` keywords a policy needs in every env it flies: a shipped agent's
-    :attr:`~ftfc_gym.controllers.agents.AgentRecipe.contract_kwargs` (the observation and
-    action contract it was trained on); nothing for the other kinds (a checkpoint is checked
-    against the env when it loads)."""
+    observation and action contract, the one its model was trained on
+    (:func:`~ftfc_gym.controllers.agents.shipped_contract`); nothing for the other kinds (a
+    checkpoint is checked against the env when it loads)."""
+    from ftfc_gym.controllers.agents import shipped_contract
+
     parsed = parse_policy_spec(spec)
     if isinstance(parsed, AgentSpec):
-        return dict(parsed.recipe.contract_kwargs)
+        return shipped_contract(parsed.name)
     return {}
 
 

@@ -26,11 +26,11 @@ __all__ = ["agents_table", "recipe_command", "run_queue"]
 def recipe_command(recipe: AgentRecipe, out: str | Path, timesteps: int | None = None
                    ) -> list[str]:
     """The ``ftfc-gym train`` command (argument list) that trains ``recipe`` into ``out``: its
-    env keywords and its contract's (the action set...) as ``--env-kwarg`` options, its
-    ``hyperparams`` as ``--hyperparam`` options."""
+    env keywords as ``--env-kwarg`` options (the envs' defaults give the rest of its
+    observation and action contract), its ``hyperparams`` as ``--hyperparam`` options."""
     cmd = ["ftfc-gym", "train", "--algo", recipe.algorithm, "--backend", recipe.backend,
            "--env", recipe.env_id, "--scenario", recipe.scenario]
-    for k, v in {**dict(recipe.env_kwargs), **dict(recipe.contract_kwargs)}.items():
+    for k, v in recipe.env_kwargs.items():
         cmd += ["--env-kwarg", f"{k}={json.dumps(v)}"]
     cmd += ["--timesteps", str(recipe.timesteps if timesteps is None else timesteps),
             "--seed", str(recipe.seed), "--out", str(out)]

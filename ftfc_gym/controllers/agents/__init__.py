@@ -10,6 +10,7 @@ observes.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -17,7 +18,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-__all__ = ["AGENTS", "AGENTS_DIR", "AgentRecipe", "agent_path", "shipped_agents"]
+__all__ = ["AGENTS", "AGENTS_DIR", "V0_CONTRACT", "AgentRecipe", "agent_path",
+           "shipped_agents", "shipped_contract"]
 
 AGENTS_DIR = Path(__file__).parent
 """The folder holding one sub-folder per shipped agent."""
@@ -30,6 +32,9 @@ agents trained before plant v1: the 11 surfaces of Joosten et al. as the action 
 envs' default is now every control surface, the spoilers included) and the privileged
 observation (their networks read the true thrust and angle-of-attack rate, which the default
 sensor observation does not hold)."""
+
+CONTRACT_KEYS: tuple[str, ...] = ("effectors", "privileged")
+"""The ``gym.make`` keywords that fix an agent's observation and action contract."""
 
 
 @dataclass(frozen=True)
@@ -49,10 +54,9 @@ class AgentRecipe:
         hyperparams: overrides of the package's hyperparameter file
             (``ftfc_gym/training/hyperparams/<algorithm>.yml``, rl-zoo3's keys), given to
             ``ftfc-gym train`` as ``--hyperparam KEY=JSON``; empty: the file's entry as it is.
-        contract_kwargs: the ``gym.make`` keywords that give any env this agent's observation
-            and action contract (the ones it was trained with whose defaults have changed
-            since, e.g. the action set); every evaluation flies the agent with them, over the
-            campaign's keywords.
+
+    The shipped model of an agent flies the contract it was trained on, which its model card
+    records (:func:`shipped_contract`), not necessarily the recipe's current one.
     """
 
     name: str
@@ -65,7 +69,6 @@ class AgentRecipe:
     seed: int = 0
     description: str = ""
     hyperparams: Mapping[str, Any] = field(default_factory=dict)
-    contract_kwargs: Mapping[str, Any] = field(default_factory=lambda: dict(V0_CONTRACT))
 
     @property
     def sees_fdi(self) -> bool:
@@ -149,6 +152,29 @@ def agent_path(name: str) -> Path:
     if name not in AGENTS:
         raise ValueError(f"unknown agent {name!r}; agents: {list(AGENTS)}")
     return AGENTS_DIR / name / "model.zip"
+
+
+def shipped_contract(name: str) -> dict[str, Any]:
+    """The ``gym.make`` keywords that give any env the observation and action contract of
+    agent ``name``'s shipped model, read from its model card (``card.json``): for a model
+    trained on plant v0, :data:`V0_CONTRACT`; otherwise the :data:`CONTRACT_KEYS` of its
+    training keywords (none: the envs' defaults). Every evaluation flies the agent with them,
+    over the campaign's keywords.
+
+    Raises:
+        ValueError: ``name`` is no agent, or its model is shipped without a card.
+    """
+    folder = agent_path(name).parent
+    card_file = folder / "card.json"
+    if not card_file.is_file():
+        if agent_path(name).is_file():
+            raise ValueError(f"agent {name!r} is shipped without its card.json in {folder}")
+        return {}
+    card = json.loads(card_file.read_text(encoding="utf-8"))
+    if card.get("plant_version", "v0") == "v0":
+        return dict(V0_CONTRACT)
+    trained = card.get("env_kwargs") or {}
+    return {k: trained[k] for k in CONTRACT_KEYS if k in trained}
 
 
 def shipped_agents() -> tuple[str, ...]:
