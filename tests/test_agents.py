@@ -502,3 +502,18 @@ def test_a_shipped_model_flies_the_contract_its_card_records(tmp_path, monkeypat
     (folder / "card.json").write_text(json.dumps(
         {"plant_version": "v1", "env_kwargs": {"effectors": "paper", "sensor_noise": True}}))
     assert shipped_contract(name) == {"effectors": "paper"}
+
+
+def test_a_card_command_pins_the_caps_its_run_trained_with():
+    from ftfc_gym.cli.train import parse_assignments
+    from ftfc_gym.training.hyperparams import load_settings
+    from ftfc_gym.training.model_cards import pinned_hyperparams
+
+    recipe = AGENTS["sac-attitude"]
+    caps = {"temporal": 400.0, "spatial": 400.0, "sigma": 0.05}
+    trained = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
+                            {"caps": caps}).to_dict()
+    opts = pinned_hyperparams(trained, recipe)
+    assert parse_assignments(opts[1::2], "hyperparam") == {"caps": caps}
+    plain = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
+    assert pinned_hyperparams(plain, recipe) == []

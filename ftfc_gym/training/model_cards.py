@@ -337,7 +337,8 @@ def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float |
 def _differing_settings(trained: Mapping[str, Any], want: Any) -> dict[str, Any]:
     """The settings of ``trained`` (a run record's ``settings``) that differ from ``want`` (a
     :class:`~ftfc_gym.training.hyperparams.TrainingSettings`), by ``--hyperparam`` key, with
-    the trained value: algorithm keywords, ``n_envs`` and the wrapper (``env_wrapper``)."""
+    the trained value: algorithm keywords, ``n_envs``, the wrapper (``env_wrapper``) and the
+    CAPS regulariser (``caps``)."""
     from ftfc_gym.envs.scaling import TransformConfig
     from ftfc_gym.training.hyperparams import WRAPPER_NAME
 
@@ -352,6 +353,9 @@ def _differing_settings(trained: Mapping[str, Any], want: Any) -> dict[str, Any]
         then = TransformConfig.from_dict(trained["transform"])
         if then != want.transform:
             out["env_wrapper"] = [{WRAPPER_NAME: then.to_dict()}]
+    caps_now = None if want.caps is None else want.caps.to_dict()
+    if trained.get("caps") != caps_now:  # a record written before caps existed has none
+        out["caps"] = trained.get("caps")
     return out
 
 
@@ -371,7 +375,7 @@ def pinned_hyperparams(trained: Mapping[str, Any], recipe: Any) -> list[str]:
     kwargs = dict(trained.get("kwargs") or {})
     out: list[str] = []
     for key, value in _differing_settings(trained, now).items():
-        if key in kwargs or key in ("n_envs", "env_wrapper"):  # a key the run never set
+        if key in kwargs or key in ("n_envs", "env_wrapper", "caps"):  # a key the run never set
             out += ["--hyperparam", f"{key}={json.dumps(value)}"]  # keeps the file's value
     return out
 
