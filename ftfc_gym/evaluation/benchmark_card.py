@@ -432,7 +432,6 @@ def card_markdown(results: Sequence[Mapping[str, Any]],
         row = [_cell_text(cells[(s, p)]) if (s, p) in cells else "–" for p in policies]
         lines.append(f"| {s} | " + " | ".join(row) + " |")
     lines += unpassed_lines(results, feasibility)
-    lines += sweep_lines(sweeps)
     lines += ["", "Which policies read the FDI report (the `fdi` observation key):", ""]
     lines += [f"- `{p}`: {fdi_use(results, p, sees_fdi)}" for p in policies]
     lines += ["", "Scenarios that separate two policies (the first passes, the second fails; "
@@ -447,6 +446,9 @@ def card_markdown(results: Sequence[Mapping[str, Any]],
         lines += ["", "Against the card's targets: "
                   + separation_targets(results).summary()]
     lines += smoothness_lines(results, policies)
+    rank = {p: i for i, p in enumerate(policies)}  # the sweeps' columns in the card's order
+    lines += sweep_lines(sorted(sweeps, key=lambda w: rank.get(str(w.get("policy")),
+                                                                len(rank))))
     lines += ["", "## Per cell", "",
               "| scenario | policy | passes | nMAE (95 % CI of the mean) | recovery, s | "
               "failed criteria (episodes) |", "|---|---|---|---|---|---|"]
