@@ -560,10 +560,9 @@ def breaking_point_table(sweeps: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             "cells": cells}
 
 
-def breaking_point_markdown(table: Mapping[str, Any]) -> str:
-    """The table as markdown: one row per scenario, one column per policy; a cell is the
-    breaking point (``> 1`` / ``passes`` when every value passed, ``0`` when the easiest
-    failed), with ``*`` when a harder value passed again (non-monotone)."""
+def _markdown(table: Mapping[str, Any], cell: Callable[[Mapping[str, Any]], str]) -> str:
+    """``table`` as markdown, one row per scenario and one column per policy, each cell
+    ``cell(c)`` of its entry (``–`` without one) and ``*`` when a harder value passed again."""
     pols = list(table["policies"])
     lines = ["| scenario | " + " | ".join(f"`{p}`" for p in pols) + " |",
              "|---|" + "---|" * len(pols)]
@@ -571,14 +570,21 @@ def breaking_point_markdown(table: Mapping[str, Any]) -> str:
         row = []
         for p in pols:
             c = table["cells"][sc].get(p)
-            if c is None:
-                row.append("–")
-                continue
-            bp = c["breaking_point"]
-            text = "passes all" if bp is None else f"{bp:.2f}"
-            row.append(text + (" *" if c.get("non_monotone") else ""))
+            row.append("–" if c is None else
+                       cell(c) + (" *" if c.get("non_monotone") else ""))
         lines.append(f"| {sc} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
+
+
+def breaking_point_markdown(table: Mapping[str, Any]) -> str:
+    """The table as markdown: one row per scenario, one column per policy; a cell is the
+    breaking point (``passes all`` when every value passed, ``0`` when the easiest failed),
+    with ``*`` when a harder value passed again (non-monotone)."""
+    def cell(c: Mapping[str, Any]) -> str:
+        bp = c["breaking_point"]
+        return "passes all" if bp is None else f"{bp:.2f}"
+
+    return _markdown(table, cell)
 
 
 def lowest_passing_markdown(table: Mapping[str, Any]) -> str:
@@ -586,28 +592,17 @@ def lowest_passing_markdown(table: Mapping[str, Any]) -> str:
     markdown: per scenario and policy the lowest airspeed that passed and the first that
     failed below it, kt CAS (``holds over the range`` when none failed, ``fails at the
     easiest`` when the fastest already failed), ``*`` when a slower value passed again."""
-    pols = list(table["policies"])
-    lines = ["| scenario | " + " | ".join(f"`{p}`" for p in pols) + " |",
-             "|---|" + "---|" * len(pols)]
-    for sc in table["scenarios"]:
-        row = []
-        for p in pols:
-            c = table["cells"][sc].get(p)
-            if c is None:
-                row.append("–")
-                continue
-            bp, last = c.get("breaking_point"), c.get("last_passing")
-            if not c.get("complete", True):
-                text = "not finished"
-            elif bp is None:
-                text = "holds over the range"
-            elif last is None:
-                text = f"fails at the easiest ({bp:.0f} kt)"
-            else:
-                text = f"{last:.0f} kt (fails at {bp:.0f})"
-            row.append(text + (" *" if c.get("non_monotone") else ""))
-        lines.append(f"| {sc} | " + " | ".join(row) + " |")
-    return "\n".join(lines) + "\n"
+    def cell(c: Mapping[str, Any]) -> str:
+        bp, last = c.get("breaking_point"), c.get("last_passing")
+        if not c.get("complete", True):
+            return "not finished"
+        if bp is None:
+            return "holds over the range"
+        if last is None:
+            return f"fails at the easiest ({bp:.0f} kt)"
+        return f"{last:.0f} kt (fails at {bp:.0f})"
+
+    return _markdown(table, cell)
 
 
 def plot_breaking_points(table: Mapping[str, Any], path: str | Path) -> Path:
