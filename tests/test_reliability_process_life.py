@@ -61,11 +61,18 @@ def _wait_for(pred, timeout_s: float) -> bool:
     return pred()
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT at its default, as in a terminal. A test suite run as
+    a background job of a non-interactive shell inherits SIGINT ignored, and a Python started
+    with SIGINT ignored never turns a Ctrl-C into KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _campaign(tmp_path: Path, argv: list[str]) -> subprocess.Popen[str]:
     env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{tmp_path}"}
     return subprocess.Popen([sys.executable, "-m", "ftfc_gym.cli.main", *argv], cwd=tmp_path,
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=_default_sigint)
 
 
 @pytest.mark.slow
@@ -142,6 +149,11 @@ def test_a_ctrl_c_while_a_worker_starts_still_stops_the_campaign():
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.05)
 
-    with pytest.raises(KeyboardInterrupt):
-        backends._start_ignoring_sigint(_SignalledWhileStarting())
-        time.sleep(0.5)  # the interrupt is raised here at the latest
+    # Python's own Ctrl-C handler, whatever this process inherited (see _default_sigint)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            backends._start_ignoring_sigint(_SignalledWhileStarting())
+            time.sleep(0.5)  # the interrupt is raised here at the latest
+    finally:
+        signal.signal(signal.SIGINT, previous)
