@@ -153,7 +153,7 @@ def test_a_ctrl_c_while_a_worker_starts_still_stops_the_campaign():
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with pytest.raises(KeyboardInterrupt):
-            backends._start_ignoring_sigint(_SignalledWhileStarting())
+            backends._start_with_sigint_blocked(_SignalledWhileStarting())
             time.sleep(0.5)  # the interrupt is raised here at the latest
     finally:
         signal.signal(signal.SIGINT, previous)

@@ -249,20 +249,21 @@ def test_the_breaking_points_script_writes_the_cards_table(benchmark_script, tmp
 
 
 def test_control_judges_survival_inside_the_envelope_not_tracking():
-    from types import SimpleNamespace as NS
+    from ftfc_gym.assessment.report import CriterionResult, Report
 
-    def report(*failed: tuple[str, str]) -> NS:
+    def report(*failed: str) -> Report:
         names = [("tracking_nmae", "tracking"), ("bank_max", "envelope"),
-                 ("survived", "outcome")]
-        crit = tuple(NS(name=n, category=c, passed=(n, c) not in failed) for n, c in names)
-        return NS(criteria=crit, passed=all(c.passed for c in crit),
-                  envelope_kept=all(c.passed for c in crit if c.category == "envelope"))
+                 ("survived", "survival")]
+        crit = tuple(CriterionResult(n, 0.0, 1.0, n not in failed, "test", category=c)
+                     for n, c in names)
+        return Report("rate", {}, crit)
 
-    tracking_lost = report(("tracking_nmae", "tracking"))
+    tracking_lost = report("tracking_nmae")
     assert not sw.judged_passed(tracking_lost, "all")
     assert sw.judged_passed(tracking_lost, "control")
-    assert not sw.judged_passed(report(("bank_max", "envelope")), "control")
-    assert not sw.judged_passed(report(("survived", "outcome")), "control")
+    assert not sw.judged_passed(report("bank_max"), "control")
+    assert not sw.judged_passed(report("survived"), "control")
+    assert sw.judged_passed(report(), "all") and sw.judged_passed(report(), "control")
 
 
 def test_the_judge_reaches_the_json_and_a_rerun_with_another_is_refused(tmp_path,

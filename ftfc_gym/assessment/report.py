@@ -123,6 +123,13 @@ class Report:
         return all(r.passed for r in self.criteria if r.category == "envelope")
 
     @property
+    def under_control(self) -> bool:
+        """True if every evaluated criterion of category ``envelope`` or ``survival`` passed:
+        the episode ended without a termination event and kept the envelope, whatever its
+        tracking (the ``control`` judge of ``ftfc-gym sweep``)."""
+        return all(r.passed for r in self.criteria if r.category in ("envelope", "survival"))
+
+    @property
     def failed(self) -> tuple[str, ...]:
         """Names of the failed criteria."""
         return tuple(r.name for r in self.criteria if not r.passed)

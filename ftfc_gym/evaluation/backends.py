@@ -134,7 +134,7 @@ def _die_with_parent(parent_pid: int) -> None:
 
 def _worker_main(conn: Connection, sys_path: Sequence[str], parent_pid: int = 0) -> None:
     # The parent owns Ctrl-C: it stops the workers and keeps what has finished. The worker
-    # starts with SIGINT blocked (see _start_ignoring_sigint): ignoring it discards one sent
+    # starts with SIGINT blocked (see _start_with_sigint_blocked): ignoring it discards one sent
     # while the interpreter imported, then it may be unblocked.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(signal, "pthread_sigmask"):
@@ -158,7 +158,7 @@ def _worker_main(conn: Connection, sys_path: Sequence[str], parent_pid: int = 0)
         conn.send(execute_payload(payload))
 
 
-def _start_ignoring_sigint(proc: Any) -> None:
+def _start_with_sigint_blocked(proc: Any) -> None:
     """Start ``proc`` so that a Ctrl-C cannot end it before :func:`_worker_main` ignores
     SIGINT, and so that the parent loses no Ctrl-C meanwhile. SIGINT is blocked in this
     thread across ``proc.start()``: the spawned interpreter inherits the mask, so a SIGINT sent
@@ -188,7 +188,7 @@ class _Worker:
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(target=_worker_main, args=(child, list(sys.path), os.getpid()),
                                 daemon=True)
-        _start_ignoring_sigint(self.proc)
+        _start_with_sigint_blocked(self.proc)
         child.close()
         self.index: int | None = None
         self.deadline = float("inf")

@@ -353,8 +353,7 @@ def judged_passed(report: Any, judge: str) -> bool:
     ground), whatever its tracking: the aircraft stayed under control."""
     if judge == "all":
         return bool(report.passed)
-    survived = all(r.passed for r in report.criteria if r.name == "survived")
-    return bool(report.envelope_kept) and survived
+    return bool(report.under_control)
 
 
 def _fly(policy: str, env_id: str, scenario: Any, seed: int,

@@ -310,6 +310,7 @@ class NdiMpcCore:
                 f"of shape {u_prev.shape}"
             )
         lo, hi = travel_box(limits, u_prev, cfg.use_fdi)
+        lag_from = u_prev
         if self._lag is None:
             box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, dt)
         else:  # the positions a command inside the travel reaches through the lag
@@ -389,7 +390,6 @@ class NdiMpcCore:
         )
         if self._lag_inv is not None and self._lag_on is not None:
             self.predicted_position = u_cmd
-            lag_from = np.clip(u_prev, lo, hi)
             command = np.clip(lag_from + (u_cmd - lag_from) * self._lag_inv, lo, hi)
             return np.where(self._lag_on, command, u_cmd), diag
         return u_cmd, diag
