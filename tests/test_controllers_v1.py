@@ -4,7 +4,8 @@ defaults fly as before.
 * ``surfaces="all"``: the flight spoilers are allocated (they move under a roll command),
   ``"paper"`` holds them at trim;
 * ``actuator_model``: the MPC predicts the surfaces through first-order lags, so the command
-  leads the position by the configured time constant;
+  leads the position by the configured time constant; ``ndi-pinv`` commands its allocated
+  deflections through a lead on the lags;
 * ``plant_version="v1"``: the locked-out outboard ailerons get no command and the rudder
   command stays inside the ratio changer's travel.
 """
@@ -286,6 +287,44 @@ def test_ndi_pinv_config_validation():
 
     with pytest.raises(ValueError, match="valid choices"):
         NdiPinvConfig(surfaces="every")
+    with pytest.raises(ValueError, match="compensated_lag_s .* got -0.1"):
+        NdiPinvConfig(compensated_lag_s=-0.1)
+    with pytest.raises(TypeError, match="actuator_model must be True or False, got 'yes'"):
+        NdiPinvConfig(actuator_model="yes")  # type: ignore[arg-type]
+
+
+def test_ndi_pinv_leads_its_deflections_through_the_lags_and_not_on_v0(roll_env_v1):
+    from ftfc_gym.controllers.actuator_compensation import COMPENSATED_LAG_S
+
+    def controller(config):
+        policy = make_policy("ndi-pinv", roll_env_v1, config)
+        obs, _ = roll_env_v1.reset(seed=0)
+        policy.predict(obs)
+        return policy.controllers[0]
+
+    ctl = controller({"plant_version": "v1"})
+    effs = ctl.plumbing.controlled_effectors
+    assert ctl.actuators.active and ctl.actuators.compensated_lag_s == COMPENSATED_LAG_S
+    assert ctl.actuators.lags_s.tolist() == list(actuator_lags(ctl.ctx.plant, effs))
+    assert not controller({"plant_version": "v1", "actuator_model": False}).actuators.active
+    assert not controller({"plant_version": "v0"}).actuators.active
+
+
+@pytest.mark.slow
+def test_ndi_pinv_flies_the_attitude_task_through_v1_lags_only_with_the_actuator_model():
+    """Regression: without an actuator model ndi-pinv's attitude loop, behind v1's 0.15 s
+    lags, took alpha past the stall warning on nominal-attitude (65 % nMAE on seed 0)."""
+    from ftfc_gym.evaluation import evaluate
+
+    verdicts = {}
+    for model in (True, False):
+        out, _ = evaluate("ndi-pinv", scenario="nominal-attitude", episodes=1, seed=0,
+                          policy_config={"actuator_model": model}, progress=False, workers=1,
+                          env_kwargs={"duration_s": 40.0})
+        ep = out["episodes"][0]
+        verdicts[model] = (ep["passed"], ep["metrics"]["nmae_mean"])
+    assert verdicts[True][0] and verdicts[True][1] < 0.1, verdicts
+    assert not verdicts[False][0] and verdicts[False][1] > 2 * verdicts[True][1], verdicts
 
 
 def test_plant_version_env_needs_an_env_with_a_plant_model():

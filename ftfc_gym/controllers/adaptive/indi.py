@@ -23,7 +23,7 @@ At every control step T the controller
 5. commands the target ``u_t = u_0 + du``: as it is where the surfaces have no lag (plant
    version v0), and behind the assumed plant's nominal first-order lags (v1, with
    ``actuator_model``) through the lead
-   :class:`~ftfc_gym.controllers.adaptive.indi_filter.ActuatorCompensation`,
+   :class:`~ftfc_gym.controllers.actuator_compensation.ActuatorCompensation`,
    ``u = u_m + k (u_t - u_m)``, which makes the surfaces follow the targets with the shorter
    time constant ``compensated_lag_s``; the box of step 4 is then the targets whose command
    keeps each lag inside its rate limit;
@@ -50,7 +50,12 @@ from typing import Any
 import numpy as np
 
 from ftfc_gym._config import coerce_config
-from ftfc_gym.controllers.adaptive.indi_filter import ActuatorCompensation, SecondOrderFilter
+from ftfc_gym.controllers.actuator_compensation import (
+    COMPENSATED_LAG_S,
+    check_compensated_lag,
+    plant_compensation,
+)
+from ftfc_gym.controllers.adaptive.indi_filter import SecondOrderFilter
 from ftfc_gym.controllers.base import (
     DelegatingPolicy,
     EffectorPlumbing,
@@ -62,7 +67,6 @@ from ftfc_gym.controllers.config_fields import check_field_types
 from ftfc_gym.controllers.effector_limits import step_box, travel_box
 from ftfc_gym.controllers.model_context import (
     ModelContext,
-    actuator_lags,
     check_onboard_model,
     check_plant_options,
     plant_for_env,
@@ -86,8 +90,8 @@ from ftfc_gym.controllers.rate_loop.settings import (
 from ftfc_gym.controllers.solvers.pseudo_inverse import pseudo_inverse_allocate
 from ftfc_gym.guidance import AttitudeToRatesConfig
 
-__all__ = ["COMPENSATED_LAG_S", "ERROR_TIME_CONSTANT_RATIO", "FILTER_DAMPING",
-           "FILTER_NATURAL_FREQUENCY_RAD_S", "IndiConfig", "IndiController", "IndiPolicy"]
+__all__ = ["ERROR_TIME_CONSTANT_RATIO", "FILTER_DAMPING", "FILTER_NATURAL_FREQUENCY_RAD_S",
+           "IndiConfig", "IndiController", "IndiPolicy"]
 
 FILTER_NATURAL_FREQUENCY_RAD_S = 20.0
 """Default ``wn`` of the acceleration and position filter, rad/s (project default, chosen on
@@ -105,11 +109,6 @@ ERROR_TIME_CONSTANT_RATIO = 0.5
 the reference model (project default, chosen on seeds 0-4). It must stay below 1: at
 ``tau_e = tau`` the reference model cancels out of ``nu = (r_f - w_rm) / tau + (w_rm - w) / tau_e
 = (r_f - w) / tau``, and with it the hedging."""
-
-COMPENSATED_LAG_S = 0.05
-"""Default ``tau_c``, s: the time constant the lag-compensated surfaces follow the increment
-with (project default, chosen on seeds 0-4 of nominal; lead gain 2.6 on v1's 0.15 s lags; on
-its 0.30 s rudders the 3.0 of the lag bracket's short end, 0.0495 s, instead of 5.1)."""
 
 _ATTAINED_TOL = 1e-6  # rad/s², as ndi-pinv's attained test
 
@@ -154,7 +153,7 @@ class IndiConfig:
             from N1) or ``"plant-tables"`` (the plant's own tables and the true thrust where
             observed: the oracle study); its control effectiveness; see ``docs/onboard-model.md``.
         actuator_model: compensate the assumed plant's nominal first-order actuator lags
-            (:class:`~ftfc_gym.controllers.adaptive.indi_filter.ActuatorCompensation`: a
+            (:class:`~ftfc_gym.controllers.actuator_compensation.ActuatorCompensation`: a
             lead on the command that speeds the lag up to ``compensated_lag_s``, inside the
             rate box taken through the lag); ``False``: command the increment as if it
             appeared at once. No effect where the assumed plant has no lag (plant version
@@ -194,11 +193,7 @@ class IndiConfig:
             object.__setattr__(self, "error_time_constants", positive_triple(
                 "error_time_constants", self.error_time_constants))
         check_rate_loop_settings(self)
-        tau_c = self.compensated_lag_s
-        if isinstance(tau_c, bool) or not isinstance(tau_c, (int, float)) or not (
-                math.isfinite(tau_c) and tau_c >= 0.0):
-            raise ValueError(f"compensated_lag_s must be a time constant >= 0 s, got "
-                             f"{tau_c!r}")
+        check_compensated_lag(self.compensated_lag_s)
         for name in ("filter_natural_frequency_rad_s", "filter_damping"):
             val = getattr(self, name)
             if isinstance(val, bool) or not isinstance(val, (int, float)) or not (
@@ -265,11 +260,8 @@ class IndiController:
         self.acceleration = np.zeros(3)
         """The last sample's filtered angular acceleration ``w_dot_f``, rad/s²."""
         self._zeros = np.zeros(m)
-        lags = (actuator_lags(plant, self.plumbing.controlled_effectors)
-                if config.actuator_model and plant.is_v1 else (0.0,) * m)
-        shortest = tuple(min(x, e.lag_bracket_s[0]) if e.lag_bracket_s[0] > 0.0 else x
-                         for x, e in zip(lags, self.plumbing.controlled_effectors, strict=True))
-        self.actuators = ActuatorCompensation(lags, self.dt, config.compensated_lag_s, shortest)
+        self.actuators = plant_compensation(plant, self.plumbing.controlled_effectors, self.dt,
+                                            config.actuator_model, config.compensated_lag_s)
         """The nominal lags compensated (all zero without ``actuator_model`` or a lag), the
         lead capped for the short end of each surface's lag bracket (``lag_bracket_s``)."""
 

@@ -1,6 +1,11 @@
 """NDI with the weighted, saturated, redistributed pseudo-inverse allocation, no MPC
 (``ndi-pinv``): ``v = (r - x) / tau - f(x)``, ``g(x) u = v`` inside this sample's travel and
-rate box, with the same onboard model and FDI use as ``ndi-mpc``."""
+rate box, with the same onboard model and FDI use as ``ndi-mpc``. Behind the assumed plant's
+first-order actuator lags (plant version v1) the allocated deflections are targets that a lead
+on the command makes the surfaces follow with a short time constant
+(:class:`~ftfc_gym.controllers.actuator_compensation.ActuatorCompensation`, as ``indi``'s): the
+inversion's ``u`` is where the surfaces are meant to be now, which a 0.15 s lag followed
+uncompensated puts inside the attitude loop's bandwidth."""
 
 from __future__ import annotations
 
@@ -12,6 +17,11 @@ from typing import Any
 import numpy as np
 
 from ftfc_gym._config import coerce_config
+from ftfc_gym.controllers.actuator_compensation import (
+    COMPENSATED_LAG_S,
+    check_compensated_lag,
+    plant_compensation,
+)
 from ftfc_gym.controllers.base import (
     DelegatingPolicy,
     EffectorPlumbing,
@@ -80,6 +90,14 @@ class NdiPinvConfig:
             low-order fit of the tables that is not the plant, with the engine model's thrust
             from N1) or ``"plant-tables"`` (the plant's own tables and the true thrust where
             observed: the oracle study), as ``ndi-mpc``'s; see ``docs/onboard-model.md``.
+        actuator_model: compensate the assumed plant's nominal first-order actuator lags
+            (a lead on the command that speeds each lag up to ``compensated_lag_s``, inside the
+            rate box taken through the lag), as ``indi``'s; ``False``: command the allocated
+            deflections as if the surfaces followed at once. No effect where the assumed plant
+            has no lag (plant version v0).
+        compensated_lag_s: with ``actuator_model``, the time constant the surfaces follow the
+            allocated deflections with, s (>= 0; default
+            :data:`~ftfc_gym.controllers.actuator_compensation.COMPENSATED_LAG_S`, ``indi``'s).
     """
 
     reference_time_constants: tuple = REFERENCE_TIME_CONSTANTS
@@ -94,9 +112,15 @@ class NdiPinvConfig:
     surfaces: str = "auto"
     plant_version: Any = "env"
     onboard_model: str = "fit"
+    actuator_model: bool = True
+    compensated_lag_s: float = COMPENSATED_LAG_S
 
     def __post_init__(self) -> None:
         check_field_types(self)
+        if not isinstance(self.actuator_model, bool):
+            raise TypeError(f"actuator_model must be True or False, got "
+                            f"{self.actuator_model!r}")
+        check_compensated_lag(self.compensated_lag_s)
         object.__setattr__(self, "reference_time_constants", positive_triple(
             "reference_time_constants", self.reference_time_constants))
         check_rate_loop_settings(self)
@@ -123,8 +147,8 @@ class _NdiPinvController:
         self.plumbing = EffectorPlumbing(reader.action_effectors,
                                          controlled_groups(config.surfaces,
                                                            reader.action_effectors))
-        self.ctx = ModelContext(reader, self.plumbing, config.use_fdi, config.weight_lb,
-                                resolve_plant_assumption(config.plant_version),
+        plant = resolve_plant_assumption(config.plant_version)
+        self.ctx = ModelContext(reader, self.plumbing, config.use_fdi, config.weight_lb, plant,
                                 onboard_model=config.onboard_model)
         m = len(self.ctx.names)
         w = np.atleast_1d(np.asarray(config.weights, dtype=float))
@@ -138,6 +162,10 @@ class _NdiPinvController:
                                         config.attitude_time_constants))
         self._alpha = self.dt / np.asarray(self._command.time_constants)
         self._decay = (1.0 - self._alpha).tolist()  # first_order_horizon's one-step decay
+        self.actuators = plant_compensation(plant, self.plumbing.controlled_effectors, self.dt,
+                                            config.actuator_model, config.compensated_lag_s)
+        """The assumed plant's nominal lags compensated (the identity without
+        ``actuator_model`` or on plant v0)."""
 
     def act(self, obs: Mapping[str, np.ndarray], episode_start: bool) -> np.ndarray:
         m = self.reader.read(obs)
@@ -157,12 +185,19 @@ class _NdiPinvController:
         v = np.array([(r + d * (x - r) - x) / dt - fi for r, d, x, fi in zip(
             filtered.tolist(), self._decay, m.pqr.tolist(), f.tolist(), strict=True)])
         lo, hi = travel_box(limits, u_prev, self.config.use_fdi)
-        box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, dt)
-        u = pseudo_inverse_allocate(g, v, box.lower, box.upper, self._w, u_prev)
+        act = self.actuators
+        if act.active:  # the targets whose lead commands keep each lag in its rate box
+            c_lo, c_hi = act.command_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev)
+            t_lo, t_hi = act.targets(c_lo, u_prev), act.targets(c_hi, u_prev)
+        else:
+            box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, dt)
+            t_lo, t_hi = box.lower, box.upper
+        u = pseudo_inverse_allocate(g, v, t_lo, t_hi, self._w, u_prev)
         # the same BLAS product as g @ u; a NaN error counts as not attained, as np.max's
         self._command.attained = all(abs(a - b) < 1e-6 for a, b in zip(
             g.dot(u).tolist(), v.tolist(), strict=True))
-        return self.plumbing.action(u, self.reader.throttle_command(obs))
+        u_cmd = act.command(u, u_prev) if act.active else u
+        return self.plumbing.action(u_cmd, self.reader.throttle_command(obs))
 
 
 class NdiPinvPolicy(DelegatingPolicy):
