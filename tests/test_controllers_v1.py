@@ -21,7 +21,7 @@ import pytest
 
 import ftfc_gym  # noqa: F401  (registers the envs)
 from ftfc_gym import make_policy
-from ftfc_gym.aircraft.effectors import effector, resolve_effector_set
+from ftfc_gym.aircraft.effectors import effector, outboard_aileron_unlocked, resolve_effector_set
 from ftfc_gym.aircraft.geometry import KT
 from ftfc_gym.aircraft.plant_model import PlantModel
 from ftfc_gym.aircraft.rudder_ratio import NOMINAL, rudder_travel_limits
@@ -254,6 +254,37 @@ def test_rudder_fraction_is_conservative_and_does_not_flicker():
         fractions.append(f)
     assert len(set(fractions)) <= 2  # airspeed noise moves it by at most one step
     assert NOMINAL.fraction(base) - min(fractions) < 2.5 * RUDDER_FRACTION_STEP
+
+
+def test_the_outboard_aileron_lockout_holds_through_flap_transducer_noise():
+    """Regression: followed unquantised, the flap reading's noise (0.05 deg about 0) opened
+    the faired outboard ailerons by a few percent at random on most samples, and each change
+    of limits discarded the MPC's plan."""
+    limits = PlantV1Limits(PlantModel("v1"), resolve_effector_set("paper"))
+    rng = np.random.default_rng(0)
+    assert {limits.aileron_unlock(f) for f in rng.normal(0.0, 0.05, 500)} == {0.0}
+    # it still follows the flaps out, never ahead of the plant's lockout
+    for flap in (0.3, 0.6, 0.8, 1.0, 5.0, 0.1):
+        got = limits.aileron_unlock(flap)
+        assert got <= outboard_aileron_unlocked(flap) + 1e-12
+    assert limits.aileron_unlock(1.0) == 1.0
+    limits.reset()
+    assert limits.aileron_unlock(0.0) == 0.0
+
+
+@pytest.mark.slow
+def test_sensor_noise_does_not_restart_the_mpc_at_every_sample():
+    from ftfc_gym.evaluation.compare import campaign_env_kwargs
+
+    env = gym.make(ENV_ID, scenario="nominal", **campaign_env_kwargs(None))
+    policy = make_policy("ndi-mpc", env)
+    obs, _ = env.reset(seed=0)
+    changed = 0
+    for _ in range(250):
+        obs, *_ = env.step(policy.predict(obs)[0])
+        changed += bool(policy.last_diagnostics.limits_changed)
+    env.close()
+    assert changed <= 10, changed  # 6 now; 189 before the lockout was quantised
 
 
 def test_a_jammed_rudder_keeps_its_pin_under_the_ratio_changer():

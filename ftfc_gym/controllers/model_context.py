@@ -40,7 +40,8 @@ from ftfc_gym.controllers.base import EffectorPlumbing, controlled_groups
 from ftfc_gym.controllers.effector_limits import EffectorLimits
 from ftfc_gym.controllers.observation_reader import Measured, ObservationReader, estimate_weight_lb
 
-__all__ = ["ONBOARD_MODELS", "PLANT_ASSUMPTIONS", "RUDDER_FRACTION_STEP", "ModelContext",
+__all__ = ["AILERON_UNLOCK_STEP", "ONBOARD_MODELS", "PLANT_ASSUMPTIONS", "RUDDER_FRACTION_STEP",
+           "ModelContext",
            "PlantV1Limits", "actuator_lags", "check_onboard_model", "check_plant_options",
            "onboard_aero", "plant_for_env", "resolve_plant_assumption"]
 
@@ -62,6 +63,15 @@ RUDDER_FRACTION_STEP = 0.01
 1 % of the travel, 0.25 deg): the fraction is rounded down to it and rises again only by two
 quanta, so the limits (and the MPC's plan, which a change of limits discards) do not change
 at every sample with the measured airspeed's noise, and the limit never exceeds the plant's."""
+
+AILERON_UNLOCK_STEP = 0.25
+"""Quantum of the outboard ailerons' lockout fraction the limits follow (project default: a
+quarter of their travel, 0.25 deg of outboard flap on v1, whose lockout opens linearly over the
+first degree), rounded down and rising again only by two quanta, as the rudder's. Followed
+unquantised, the flap transducer's noise (0.05 deg) opened the faired ailerons by up to a few
+percent of their travel at random on most samples with the flaps up, and each change of limits
+discarded the MPC's plan and restarted OSQP cold (on three of four samples in the campaigns'
+sensor noise)."""
 
 
 def resolve_plant_assumption(spec: Any, env: Any = None) -> PlantModel:
@@ -150,10 +160,11 @@ def actuator_lags(plant: PlantModel, effectors: Sequence[Effector]) -> tuple[flo
 
 class PlantV1Limits:
     """Plant version v1's travel limits on the controlled surfaces: the outboard ailerons'
-    lockout (:func:`~ftfc_gym.aircraft.effectors.outboard_aileron_unlocked`: faired with the
-    flaps up) and the rudder ratio changer's travel at the measured calibrated airspeed
-    (:class:`~ftfc_gym.aircraft.rudder_ratio.RudderRatio`, followed in steps of
-    :data:`RUDDER_FRACTION_STEP`, never above the plant's).
+    lockout at the measured outboard flap angle
+    (:func:`~ftfc_gym.aircraft.effectors.outboard_aileron_unlocked`: faired with the flaps up;
+    followed in steps of :data:`AILERON_UNLOCK_STEP`) and the rudder ratio changer's travel at
+    the measured calibrated airspeed (:class:`~ftfc_gym.aircraft.rudder_ratio.RudderRatio`,
+    followed in steps of :data:`RUDDER_FRACTION_STEP`, never above the plant's).
 
     Args:
         plant: a v1 plant model (its rudder schedule).
@@ -173,8 +184,10 @@ class PlantV1Limits:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the rudder fraction followed (call at an episode start)."""
+        """Forget the rudder fraction and the lockout fraction followed (call at an episode
+        start)."""
         self._steps: int | None = None
+        self._unlock_steps: int | None = None
 
     def rudder_fraction(self, vcas: float) -> float:
         """The rudders' travel fraction the limits use at calibrated airspeed ``vcas`` (m/s):
@@ -185,6 +198,18 @@ class PlantV1Limits:
             self._steps = steps
         return self._steps * RUDDER_FRACTION_STEP
 
+    def aileron_unlock(self, flap_deg: float) -> float:
+        """The outboard ailerons' freedom the limits use at the measured outboard flap angle
+        ``flap_deg`` (deg): :func:`~ftfc_gym.aircraft.effectors.outboard_aileron_unlocked`,
+        rounded down to :data:`AILERON_UNLOCK_STEP`, rising only by two steps (0 at flaps up
+        whatever the transducer's noise)."""
+        f = outboard_aileron_unlocked(flap_deg)
+        steps = math.floor(f / AILERON_UNLOCK_STEP + 1e-9)
+        if (self._unlock_steps is None or steps < self._unlock_steps
+                or steps >= self._unlock_steps + 2 or f >= 1.0):
+            self._unlock_steps = steps
+        return self._unlock_steps * AILERON_UNLOCK_STEP
+
     def key(self, vcas: float, positions_all: np.ndarray | None) -> tuple[float, float]:
         """``(rudder fraction, outboard-aileron freedom)`` at this sample (flaps up without
         ``positions_all``, rad in ``EFFECTOR_NAMES`` order)."""
@@ -193,7 +218,7 @@ class PlantV1Limits:
             flap = math.degrees(float(positions_all[self._i_flap]))
             if not math.isfinite(flap):
                 flap = 0.0
-        return self.rudder_fraction(vcas), outboard_aileron_unlocked(flap)
+        return self.rudder_fraction(vcas), self.aileron_unlock(flap)
 
     def apply(self, lower: np.ndarray, upper: np.ndarray, key: tuple[float, float]
               ) -> tuple[np.ndarray, np.ndarray]:
