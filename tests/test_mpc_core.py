@@ -266,6 +266,20 @@ def test_new_config_fields_validated():
     with pytest.raises(ValueError, match="osqp_scaling"):
         NdiMpcConfig(osqp_scaling=-1)
     assert NdiMpcConfig(osqp_scaling=10).osqp_settings.scaling == 10
+    with pytest.raises(Exception, match="osqp_check_dualgap"):
+        NdiMpcConfig(osqp_check_dualgap="no")  # type: ignore[arg-type]
+
+
+def test_the_duality_gap_test_reaches_osqp_off_by_default_and_on_when_asked():
+    from ftfc_gym.controllers.solvers.qp import FixedPatternQP, OsqpSettings, SparsePattern
+
+    assert NdiMpcConfig().osqp_settings.check_dualgap is False
+    assert NdiMpcConfig(osqp_check_dualgap=True).osqp_settings.check_dualgap is True
+    pattern = SparsePattern((2, 2), np.array([0, 1]), np.array([0, 1]))
+    for flag in (False, True):
+        qp = FixedPatternQP(pattern, np.ones(2), np.zeros(2), pattern, np.ones(2),
+                            -np.ones(2), np.ones(2), OsqpSettings(check_dualgap=flag))
+        assert bool(qp._solver.settings.check_dualgap) is flag
 
 
 def test_time_limit_zero_disables_the_limit():

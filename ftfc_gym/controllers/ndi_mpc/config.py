@@ -107,6 +107,9 @@ class NdiMpcConfig(FromDict):
             docstring); 0 refactors whenever ``g`` changes. Project default 2e-3.
         osqp_scaling: OSQP's Ruiz equilibration passes (0 disables; project default, see
             :class:`~ftfc_gym.controllers.solvers.qp.OsqpSettings`).
+        osqp_check_dualgap: also stop OSQP on its duality-gap test (project default False:
+            the primal and dual residuals alone, see
+            :class:`~ftfc_gym.controllers.solvers.qp.OsqpSettings`).
         short_horizon_fallback: when the MPC solve fails and no plan made under the current
             limits is left to shift, solve the one-step (``N = 1``) problem (always feasible)
             before resorting to the pseudo-inverse law.
@@ -133,6 +136,7 @@ class NdiMpcConfig(FromDict):
     shift_warm_start: bool = True
     matrix_reuse_tol: float = 2e-3
     osqp_scaling: int = OsqpSettings.scaling
+    osqp_check_dualgap: bool = OsqpSettings.check_dualgap
     short_horizon_fallback: bool = True
     actuator_lag_s: float | tuple = 0.0
 
@@ -253,4 +257,5 @@ class NdiMpcConfig(FromDict):
     def osqp_settings(self) -> OsqpSettings:
         """The OSQP part of the settings."""
         return OsqpSettings(self.eps_abs, self.eps_rel, int(self.max_iter), self.time_limit,
-                            int(self.check_termination), int(self.osqp_scaling))
+                            int(self.check_termination), int(self.osqp_scaling),
+                            bool(self.osqp_check_dualgap))

@@ -43,6 +43,12 @@ class OsqpSettings:
             every matrix update re-runs the equilibration, and on the closed-loop benchmark
             the unscaled problem needs about as many iterations (``benchmarks/bench_qp.py``;
             the figures are in ``docs/benchmarks.md``).
+        check_dualgap: also require OSQP 1.x's duality-gap test before stopping (OSQP's own
+            default is True). Project default False: termination on the primal and dual
+            residuals alone, OSQP 0.x's criterion, at the same tolerances. In the campaigns'
+            sensor noise the gap test cost the MPC 10-30 % more iterations (rudder-hardover
+            112 against 79 per step) for tracking within 0.02 points of nMAE (the figures are
+            in ``docs/benchmarks.md``).
     """
 
     eps_abs: float = 3e-5
@@ -51,6 +57,7 @@ class OsqpSettings:
     time_limit: float = 0.0
     check_termination: int = 5
     scaling: int = 0
+    check_dualgap: bool = False
 
     def as_kwargs(self) -> dict[str, object]:
         """Keyword arguments for ``osqp.OSQP.setup``."""
@@ -63,6 +70,7 @@ class OsqpSettings:
             time_limit=self.time_limit if self.time_limit > 0.0 else OSQP_NO_TIME_LIMIT,
             check_termination=self.check_termination,
             scaling=self.scaling,
+            check_dualgap=self.check_dualgap,
             polishing=False,
             warm_starting=True,
         )
