@@ -85,6 +85,19 @@ def test_transform_round_trips_and_refuses_another_layout():
     assert CHANNEL_SCALING["err/q"][1] < CHANNEL_SCALING["q"][1]
 
 
+def test_attitude_errors_are_scaled_finer_than_the_attitudes():
+    """A 5 deg bank error must be of order one to the network (it was 0.17 at the bank's own
+    30 deg scale, and attitude agents held their bank 5 deg short)."""
+    from ftfc_gym.envs.layout import observation_layout
+
+    t = ObservationActionTransform.from_layout(observation_layout("attitude"), TransformConfig())
+    names = [c for _, c in t.channels]
+    for c in ("theta", "phi", "beta"):
+        assert CHANNEL_SCALING[f"err/{c}"][1] < CHANNEL_SCALING[c][1]
+        assert t.scales[names.index(f"err/{c}")] == CHANNEL_SCALING[f"err/{c}"][1]
+    assert np.radians(5.0) / t.scales[names.index("err/phi")] > 1.0
+
+
 def test_axis_mixing_drives_each_axis_surfaces_together():
     from ftfc_gym.aircraft.effectors import PAPER_SURFACES, effector
     from ftfc_gym.envs.scaling import AXES, axis_mixing

@@ -49,13 +49,18 @@ TRANSFORM_VERSION = 2
 _D = math.pi / 180.0
 #: (offset, scale) per observation channel (project defaults: a typical operating point and
 #: a typical excursion of a transport aircraft in SI units, so scaled values are of order one).
-#: ``ref/<c>`` and ``err/<c>`` use the scale of ``<c>`` with zero offset, except the rate
-#: errors, scaled by 1 deg/s so that the small errors that decide a tracking score are visible.
+#: ``ref/<c>`` and ``err/<c>`` use the scale of ``<c>`` with zero offset, except the tracking
+#: errors, scaled by 1 deg/s (rates), 1 deg (pitch), 3 deg (bank) and 0.5 deg (sideslip) so that
+#: the small errors that decide a tracking score are visible: at the attitudes' own scales a
+#: 5 deg bank error was 0.17 of a unit, and attitude agents trained on it held their bank 5 deg
+#: short of the reference (docs/rl-baselines.md). The references and states keep the coarse
+#: scales, so larger errors stay visible through them where the error's channel is clipped.
 #: Channels not listed (effector positions, actions, FDI report, throttle) map their layout
 #: bounds onto [-1, 1].
 CHANNEL_SCALING: Mapping[str, tuple[float, float]] = {
     **{c: (0.0, BODY_RATE_SCALE_RAD_S) for c in ("p", "q", "r")},        # rad/s
     "err/p": (0.0, 1 * _D), "err/q": (0.0, 1 * _D), "err/r": (0.0, 1 * _D),
+    "err/theta": (0.0, 1 * _D), "err/phi": (0.0, 3 * _D), "err/beta": (0.0, 0.5 * _D),
     "phi": (0.0, 30 * _D), "theta": (0.0, 10 * _D), "alpha": (3 * _D, 5 * _D),  # rad
     "beta": (0.0, 3 * _D), "gamma": (0.0, 5 * _D), "alphadot": (0.0, 5 * _D),
     "vtas": (200.0, 50.0), "vcas": (150.0, 50.0),                           # m/s
