@@ -517,3 +517,68 @@ def test_a_card_command_pins_the_caps_its_run_trained_with():
     assert parse_assignments(opts[1::2], "hyperparam") == {"caps": caps}
     plain = load_settings(recipe.algorithm, recipe.env_id, recipe.backend).to_dict()
     assert pinned_hyperparams(plain, recipe) == []
+
+
+def _v1_run(tmp_path, name):
+    """A run folder of agent ``name``'s recipe trained on plant v1 (the model file unread)."""
+    from ftfc_gym.training.hyperparams import load_settings
+
+    recipe = AGENTS[name]
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best.zip").write_bytes(b"the new model")
+    settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
+                             recipe.hyperparams).to_dict()
+    record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
+              "scenario": recipe.scenario, "trained_timesteps": 1500, "settings": settings,
+              "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario},
+              "plant_version": "v1", "observation_regime": "sensors"}
+    (run / "train.json").write_text(json.dumps(record))
+    return run
+
+
+@pytest.mark.parametrize("evaluation_fails", [False, True])
+def test_shipping_evaluates_the_new_model_with_its_own_contract_and_restores_on_failure(
+        tmp_path, monkeypatch, evaluation_fails):
+    """Regression: shipping a plant-v1 run over an agent whose card said v0 evaluated the new
+    model with the old card's contract (the paper's 11 surfaces), every episode failed, and
+    the package was left with the new model beside the old card."""
+    import ftfc_gym.controllers.agents as agents
+    import ftfc_gym.training.model_cards as cards
+    from ftfc_gym.controllers.agents import V0_CONTRACT, shipped_contract
+
+    name = "sac-rate-faults"
+    run = _v1_run(tmp_path, name)
+    package = tmp_path / "package"
+    (package / name).mkdir(parents=True)
+    old = {"model.zip": b"the old model",
+           "card.json": json.dumps({"name": name, "plant_version": "v0"}).encode(),
+           "card.md": b"# old card"}
+    for fname, data in old.items():
+        (package / name / fname).write_bytes(data)
+    monkeypatch.setattr(cards, "AGENTS_DIR", package)
+    monkeypatch.setattr(agents, "AGENTS_DIR", package)
+    monkeypatch.setattr(cards, "compact_model_zip", lambda path: None)
+    monkeypatch.setattr(cards, "read_model_member", lambda path: {})
+    assert shipped_contract(name) == dict(V0_CONTRACT)
+    seen = []
+
+    def evaluation(agent, seeds, scenarios, workers):
+        seen.append(shipped_contract(agent))
+        if evaluation_fails:
+            raise RuntimeError("every episode failed")
+        return {"evaluation": [], "evaluation_plant": {}}
+
+    monkeypatch.setattr(cards, "_evaluation", evaluation)
+    monkeypatch.setattr(cards, "_write_card", lambda folder, card: (folder / "card.json")
+                        .write_text(json.dumps(cards.jsonable(card))))
+    if evaluation_fails:
+        with pytest.raises(RuntimeError, match="every episode failed"):
+            cards.ship_agent(name, run)
+        files = {p.name: p.read_bytes() for p in (package / name).iterdir()}
+        assert files == old  # the previous model and card, nothing added
+    else:
+        cards.ship_agent(name, run)
+        assert (package / name / "model.zip").read_bytes() == b"the new model"
+        assert json.loads((package / name / "card.json").read_text())["plant_version"] == "v1"
+    assert seen == [{}]  # the v1 run's contract: the envs' defaults, not the v0 one

@@ -431,7 +431,10 @@ def _check_recipe_settings(name: str, recipe: Any, record: Mapping[str, Any],
 def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS,
                scenarios: Sequence[str] | None = None, workers: int = 1) -> Path:
     """Copy the run's ``best.zip`` into the package as agent ``name`` and write its card
-    (its evaluation flies ``workers`` episodes at once).
+    (its evaluation flies ``workers`` episodes at once, with the observation and action
+    contract of the run: a provisional card names the run's plant and keywords before the
+    evaluation, since every evaluation of a shipped agent takes its contract from the card).
+    If anything fails after the copy (the evaluation), the agent's previous files are put back.
 
     Raises:
         ValueError: unknown agent name, bad ``workers``, or a run folder without ``best.zip`` and
@@ -461,25 +464,44 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
                                                      record["trained_timesteps"]))
     folder = AGENTS_DIR / name
     folder.mkdir(exist_ok=True)
-    shutil.copy(best, folder / "model.zip")
-    compact_model_zip(folder / "model.zip")  # a run folder's best.zip may predate compaction
-    curve = json.loads((run / "curve.json").read_text()) if (run / "curve.json").exists() else []
-    if curve:
-        _plot_curve(curve, folder / "learning_curve.png",
-                    f"{name}: held-out episodes of {recipe.scenario}")
-    card = {
-        "name": name, "description": recipe.description, "algorithm": recipe.algorithm,
-        "backend": recipe.backend, "env_id": recipe.env_id, "scenario": recipe.scenario,
-        "task": recipe.task, "env_kwargs": dict(recipe.env_kwargs),
-        "sees_fdi": recipe.sees_fdi, "checkpoint_timesteps": best_at,
-        "command": command, "recipe_timesteps": recipe.timesteps,
-        **training_versions(record), "training": record,
-        "learning_curve": curve,
-        **_evaluation(name, seeds, scenarios, workers),
-        "model_bytes": (folder / "model.zip").stat().st_size,
-    }
-    _write_card(folder, card)
+    previous = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+    try:
+        shutil.copy(best, folder / "model.zip")
+        compact_model_zip(folder / "model.zip")  # a run's best.zip may predate compaction
+        curve = (json.loads((run / "curve.json").read_text())
+                 if (run / "curve.json").exists() else [])
+        if curve:
+            _plot_curve(curve, folder / "learning_curve.png",
+                        f"{name}: held-out episodes of {recipe.scenario}")
+        head = {"name": name, "env_kwargs": dict(recipe.env_kwargs),
+                **training_versions(record)}
+        # the evaluation flies the new model with the contract its card gives (plant v0 cards:
+        # the paper's surfaces); without this it flew a v1 model with the old card's contract
+        (folder / "card.json").write_text(json.dumps(jsonable(head), indent=1) + "\n")
+        card = {
+            **head, "description": recipe.description, "algorithm": recipe.algorithm,
+            "backend": recipe.backend, "env_id": recipe.env_id, "scenario": recipe.scenario,
+            "task": recipe.task, "sees_fdi": recipe.sees_fdi, "checkpoint_timesteps": best_at,
+            "command": command, "recipe_timesteps": recipe.timesteps, "training": record,
+            "learning_curve": curve,
+            **_evaluation(name, seeds, scenarios, workers),
+            "model_bytes": (folder / "model.zip").stat().st_size,
+        }
+        _write_card(folder, card)
+    except BaseException:
+        _restore(folder, previous)
+        raise
     return folder
+
+
+def _restore(folder: Path, files: Mapping[str, bytes]) -> None:
+    """Put ``folder``'s files back to ``files`` (name -> content): the ones written since are
+    removed."""
+    for p in folder.iterdir():
+        if p.is_file() and p.name not in files:
+            p.unlink()
+    for fname, data in files.items():
+        (folder / fname).write_bytes(data)
 
 
 def _evaluation(name: str, seeds: Sequence[int], scenarios: Sequence[str] | None,
