@@ -542,7 +542,8 @@ def test_shipping_evaluates_the_new_model_with_its_own_contract_and_restores_on_
         tmp_path, monkeypatch, evaluation_fails):
     """Regression: shipping a plant-v1 run over an agent whose card said v0 evaluated the new
     model with the old card's contract (the paper's 11 surfaces), every episode failed, and
-    the package was left with the new model beside the old card."""
+    the package was left with the new model beside the old card; and the numpy actor the
+    evaluation flies was the old model's."""
     import ftfc_gym.controllers.agents as agents
     import ftfc_gym.training.model_cards as cards
     from ftfc_gym.controllers.agents import V0_CONTRACT, shipped_contract
@@ -551,7 +552,7 @@ def test_shipping_evaluates_the_new_model_with_its_own_contract_and_restores_on_
     run = _v1_run(tmp_path, name)
     package = tmp_path / "package"
     (package / name).mkdir(parents=True)
-    old = {"model.zip": b"the old model",
+    old = {"model.zip": b"the old model", "actor.npz": b"the old actor",
            "card.json": json.dumps({"name": name, "plant_version": "v0"}).encode(),
            "card.md": b"# old card"}
     for fname, data in old.items():
@@ -560,6 +561,8 @@ def test_shipping_evaluates_the_new_model_with_its_own_contract_and_restores_on_
     monkeypatch.setattr(agents, "AGENTS_DIR", package)
     monkeypatch.setattr(cards, "compact_model_zip", lambda path: None)
     monkeypatch.setattr(cards, "read_model_member", lambda path: {})
+    monkeypatch.setattr(cards, "_write_actor", lambda folder, algorithm: (
+        folder / "actor.npz").write_bytes(b"the new actor"))
     assert shipped_contract(name) == dict(V0_CONTRACT)
     seen = []
 
@@ -580,5 +583,6 @@ def test_shipping_evaluates_the_new_model_with_its_own_contract_and_restores_on_
     else:
         cards.ship_agent(name, run)
         assert (package / name / "model.zip").read_bytes() == b"the new model"
+        assert (package / name / "actor.npz").read_bytes() == b"the new actor"
         assert json.loads((package / name / "card.json").read_text())["plant_version"] == "v1"
     assert seen == [{}]  # the v1 run's contract: the envs' defaults, not the v0 one

@@ -468,6 +468,7 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     try:
         shutil.copy(best, folder / "model.zip")
         compact_model_zip(folder / "model.zip")  # a run's best.zip may predate compaction
+        _write_actor(folder, recipe.algorithm)  # the numpy actor every evaluation flies
         curve = (json.loads((run / "curve.json").read_text())
                  if (run / "curve.json").exists() else [])
         if curve:
@@ -492,6 +493,16 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         _restore(folder, previous)
         raise
     return folder
+
+
+def _write_actor(folder: Path, algorithm: str) -> None:
+    """Take ``folder``'s ``model.zip`` apart into the numpy actor beside it (``actor.npz``,
+    which shipped agents are flown by: :mod:`ftfc_gym.controllers.rl.numpy_actor`)."""
+    from ftfc_gym.controllers.rl.numpy_actor import ACTOR_FILE, actor_arrays, save_actor
+    from ftfc_gym.controllers.rl.policy import load_checkpoint
+
+    model = load_checkpoint(algorithm, folder / "model.zip").model
+    save_actor(actor_arrays(model), folder / ACTOR_FILE)
 
 
 def _restore(folder: Path, files: Mapping[str, bytes]) -> None:
