@@ -75,12 +75,14 @@ def run_queue(names: Sequence[str], stages: Sequence[int], root: str | Path,
 
 
 def agents_table() -> str:
-    """Markdown table of the shipped agents from their cards: algorithm, training, nominal
-    nMAE against the bar and trim hold, survival of the fixed scenarios (and how many of
-    those episodes stayed inside the flight envelope: held), quality bars."""
-    lines = ["| agent | algorithm | trained steps | sees FDI | reference scenario nMAE | "
-             "trim hold | fixed scenarios survived (held) | bars |",
-             "|---|---|---|---|---|---|---|---|"]
+    """Markdown table of the shipped agents from their cards: algorithm, the plant version
+    trained on (the contract the agent flies: v0's is the paper's 11 surfaces and the
+    privileged observation), training, nominal nMAE against the bar and trim hold, survival
+    of the fixed scenarios (and how many of those episodes stayed inside the flight
+    envelope: held), quality bars."""
+    lines = ["| agent | algorithm | trained on | trained steps | sees FDI | "
+             "reference scenario nMAE | trim hold | fixed scenarios survived (held) | bars |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name in shipped_agents():
         card = json.loads((AGENTS_DIR / name / "card.json").read_text())
         ev = card["evaluation"]
@@ -95,6 +97,7 @@ def agents_table() -> str:
         bars = ", ".join(("met" if b["met"] else "missed") for b in card["quality_bars"]) or "-"
         lines.append(f"| [{name}](../ftfc_gym/controllers/agents/{name}/card.md) | "
                      f"{card['algorithm']} ({card['backend']}) | "
+                     f"plant {card.get('plant_version', 'v0')} | "
                      f"{card['training']['trained_timesteps']:,} | "
                      f"{'yes' if card['sees_fdi'] else 'no'} | {nmae} | "
                      f"{'-' if zero is None else f'{100 * zero:.1f} %'} | "
