@@ -13,7 +13,7 @@ import pytest
 import ftfc_gym
 import ftfc_gym.envs  # noqa: F401  registers the IDs
 from ftfc_gym.controllers import policy_spec, registry
-from ftfc_gym.controllers.agents import AGENTS, V0_CONTRACT, agent_path
+from ftfc_gym.controllers.agents import AGENTS, agent_path, shipped_contract
 from ftfc_gym.controllers.policy_spec import (
     BUILTINS,
     POLICY_NAMES,
@@ -46,7 +46,7 @@ FORMS = [
 
 @pytest.fixture
 def rate_env():
-    env = gym.make(RATE, duration_s=1.0, **V0_CONTRACT)  # the shipped agents' contract
+    env = gym.make(RATE, duration_s=1.0, **shipped_contract(AGENT))  # the agent's contract
     yield env
     env.close()
 
@@ -240,7 +240,7 @@ def test_an_agents_record_says_whether_it_sees_the_fdi_report(name):
 
     sees = AGENTS[name].sees_fdi
     env = gym.make(RATE, duration_s=1.0, fdi_mode="oracle" if sees else "none",
-                   **V0_CONTRACT)
+                   **shipped_contract(name))
     try:
         policy = make_policy(name, env)
     finally:

@@ -118,9 +118,9 @@ def test_a_crafted_sb3_checkpoint_runs_nothing(tmp_path, capsys, source):
     from stable_baselines3 import PPO
 
     import ftfc_gym.envs  # noqa: F401
-    from ftfc_gym.controllers.agents import V0_CONTRACT, agent_path
+    from ftfc_gym.controllers.agents import agent_path, shipped_contract
 
-    contract = V0_CONTRACT if source.startswith("shipped") else {}  # the agent's own env
+    contract = shipped_contract("ppo-rate") if source.startswith("shipped") else {}  # its env
     env = gym.make("ftfc_gym/B747-RateTracking-v1", duration_s=1.0, **contract)
     path, marker = tmp_path / "p.zip", tmp_path / "marker.txt"
     if source.startswith("shipped"):

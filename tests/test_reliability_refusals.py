@@ -19,7 +19,7 @@ import pytest
 
 import ftfc_gym.envs  # noqa: F401  registers the IDs
 from ftfc_gym.cli.main import main
-from ftfc_gym.controllers.agents import V0_CONTRACT, agent_path
+from ftfc_gym.controllers.agents import agent_path, shipped_contract
 from ftfc_gym.controllers.registry import make_policy
 from ftfc_gym.controllers.rl.policy import CheckpointError
 from ftfc_gym.errors import UserInputError
@@ -182,7 +182,7 @@ def test_a_model_that_ignores_an_offered_fdi_report_is_said(capsys):
     word."""
     spec = f"ppo:{agent_path('ppo-rate-nofdi')}"
     capsys.readouterr()
-    contract = dict(V0_CONTRACT)  # the agent's action set and observation
+    contract = shipped_contract("ppo-rate-nofdi")  # the agent's action set and observation
     assert check_policy_fits(spec, RATE, "nominal", {"duration_s": 1.0, **contract}) is False
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "FDI report" in ln]
     assert len(lines) == 1 and spec in lines[0] and "nominal" in lines[0], lines
@@ -195,7 +195,7 @@ def test_a_model_that_ignores_an_offered_fdi_report_is_said(capsys):
 def test_an_agent_names_what_its_observation_lacks(agent):
     """Regression: a shipped agent's ``predict`` raised a bare ``IndexError`` on a short
     ``state`` or a flat array, and a ``KeyError`` on a missing key."""
-    env = gym.make(RATE, duration_s=1.0, **V0_CONTRACT)
+    env = gym.make(RATE, duration_s=1.0, **shipped_contract(agent))
     obs, _ = env.reset(seed=0)
     policy = make_policy(agent, env)
     with pytest.raises(ValueError, match="'state' has shape \\(5,\\)"):

@@ -210,21 +210,30 @@ def test_record_plant_version_reads_the_field_the_keyword_or_the_legacy_rule():
 
 
 @pytest.mark.parametrize("name", shipped_agents())
-def test_shipped_agent_cards_state_plant_v0_and_the_privileged_regime(name):
+def test_shipped_agent_cards_state_the_plant_and_regime_they_were_trained_in(name):
+    """A v0 card (trained before records named the plant): plant v0, no source hash, the
+    privileged regime; a later card: its record's plant, hash and regime. Every card is
+    evaluated on the default plant, in the regime it was trained in."""
     card = json.loads((AGENTS_DIR / name / "card.json").read_text())
-    trained = {"plant_version": "v0", "plant_source_hash": None,
-               "observation_regime": "privileged"}
-    assert {k: card[k] for k in VERSION_KEYS} == trained
-    # evaluated on the default plant, in the contract it was trained on
+    trained = {k: card[k] for k in VERSION_KEYS}
+    md = (AGENTS_DIR / name / "card.md").read_text()
+    trained_row = next(ln for ln in md.splitlines() if ln.startswith("| trained on |"))
+    if trained["plant_version"] == "v0":
+        assert trained == {"plant_version": "v0", "plant_source_hash": None,
+                           "observation_regime": "privileged"}
+        assert trained_row.startswith("| trained on | plant v0, source hash not recorded")
+        assert "the v0 observation contract: every channel, thrust and alphadot included" in (
+            trained_row)
+    else:
+        record = card["training"]
+        assert trained == {k: record[k] for k in VERSION_KEYS}
+        assert trained["plant_source_hash"] == ps.plant_source_hash(trained["plant_version"])
+        assert trained_row.startswith(f"| trained on | plant {trained['plant_version']}, "
+                                      f"source hash `{trained['plant_source_hash'][:12]}`")
     assert card["evaluation_plant"] == {"plant_version": DEFAULT_PLANT_VERSION,
                                         "plant_source_hash": ps.plant_source_hash(
                                             DEFAULT_PLANT_VERSION),
-                                        "observation_regime": "privileged"}
-    md = (AGENTS_DIR / name / "card.md").read_text()
-    trained_row = next(ln for ln in md.splitlines() if ln.startswith("| trained on |"))
-    assert trained_row.startswith("| trained on | plant v0, source hash not recorded")
-    assert "the v0 observation contract: every channel, thrust and alphadot included" in (
-        trained_row)
+                                        "observation_regime": trained["observation_regime"]}
 
 
 def test_training_versions_of_a_new_record_are_its_own():
@@ -237,13 +246,17 @@ def test_training_versions_of_a_new_record_are_its_own():
 
 
 # -- the warning -------------------------------------------------------------------------------
-def test_a_shipped_agent_on_another_plant_version_warns_naming_both():
-    path = agent_path("sac-rate-faults")
+@pytest.mark.parametrize("name", shipped_agents())
+def test_a_shipped_agent_on_another_plant_version_warns_naming_both(name):
+    import ftfc_gym.agents
+
+    trained = ftfc_gym.agents.plant_version(name)
+    other = "v1" if trained == "v0" else "v0"
     with pytest.warns(rv.PlantVersionWarning) as caught:
-        message = rv.warn_plant_mismatch(path, {}, _stub_env("v1"))
+        message = rv.warn_plant_mismatch(agent_path(name), {}, _stub_env(other))
     assert len(caught) == 1 and issubclass(caught[0].category, UserWarning)
     assert message == str(caught[0].message) == (
-        "sac-rate-faults was trained on plant v0; this env flies plant v1")
+        f"{name} was trained on plant {trained}; this env flies plant {other}")
 
 
 def test_the_warning_is_one_stderr_line_once_per_process():
@@ -297,8 +310,9 @@ def test_binding_a_shipped_agent_to_a_v1_env_warns_once():
 def test_the_usual_env_of_a_shipped_agent_flies_its_training_plant(name):
     import ftfc_gym.agents
 
-    assert ftfc_gym.agents.plant_version(name) == "v0"
-    assert ftfc_gym.agents.env_kwargs(name)["plant_version"] == "v0"
+    card = json.loads((AGENTS_DIR / name / "card.json").read_text())
+    assert ftfc_gym.agents.plant_version(name) == card["plant_version"]
+    assert ftfc_gym.agents.env_kwargs(name)["plant_version"] == card["plant_version"]
 
 
 def test_plant_fields_of_a_training_run_come_from_its_env_id_and_keywords():

@@ -450,7 +450,7 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     best, record_file = run / "best.zip", run / "train.json"
     if not best.is_file() or not record_file.is_file():
         raise ValueError(f"{run}: not a finished run folder (needs best.zip and train.json)")
-    record = json.loads(record_file.read_text())
+    record = _portable(json.loads(record_file.read_text()), run, name)
     for key, want in (("algorithm", recipe.algorithm), ("backend", recipe.backend),
                       ("env_id", recipe.env_id), ("scenario", recipe.scenario)):
         if record.get(key) != want:
@@ -467,7 +467,10 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
     previous = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
     try:
         shutil.copy(best, folder / "model.zip")
-        compact_model_zip(folder / "model.zip")  # a run's best.zip may predate compaction
+        # compacted (a run's best.zip may predate compaction), the run folder's path in the
+        # stored training record replaced by the card's portable one
+        compact_model_zip(folder / "model.zip", _portable_member(folder / "model.zip", run,
+                                                                 name))
         _write_actor(folder, recipe.algorithm)  # the numpy actor every evaluation flies
         curve = (json.loads((run / "curve.json").read_text())
                  if (run / "curve.json").exists() else [])
@@ -493,6 +496,37 @@ def ship_agent(name: str, run_dir: str | Path, seeds: Sequence[int] = EVAL_SEEDS
         _restore(folder, previous)
         raise
     return folder
+
+
+def _portable(data: Any, run: Path, name: str) -> Any:
+    """``data`` (JSON) with every mention of the run folder ``run`` (as given and resolved)
+    replaced by the path the card's command trains into, ``results/agents/<name>``: a shipped
+    file names no folder of the machine it was trained on."""
+    portable = f"results/agents/{name}"
+    paths = sorted({str(run), str(run.resolve())}, key=len, reverse=True)
+    if isinstance(data, str):
+        for p in paths:
+            data = data.replace(p, portable)
+        return data
+    if isinstance(data, Mapping):
+        return {k: _portable(v, run, name) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_portable(v, run, name) for v in data]
+    return data
+
+
+def _portable_member(model_zip: Path, run: Path, name: str) -> dict[str, bytes]:
+    """The model's own record member (:data:`~ftfc_gym.controllers.rl.policy.MODEL_MEMBER`)
+    made portable (:func:`_portable`), for :func:`compact_model_zip`; none if it has none."""
+    import zipfile
+
+    from ftfc_gym.controllers.rl.policy import MODEL_MEMBER
+
+    with zipfile.ZipFile(model_zip) as archive:
+        if MODEL_MEMBER not in archive.namelist():
+            return {}
+        member = json.loads(archive.read(MODEL_MEMBER))
+    return {MODEL_MEMBER: json.dumps(_portable(member, run, name), indent=1).encode()}
 
 
 def _write_actor(folder: Path, algorithm: str) -> None:

@@ -33,8 +33,9 @@ STATE_FILE = "state.json"
 """The checkpoint's step count and record: ``{"num_timesteps": ..., "record": {...}}``."""
 
 
-def compact_model_zip(path: str | Path) -> None:
-    """Rewrite a model ``.zip`` with every member LZMA-compressed (in place, atomically).
+def compact_model_zip(path: str | Path, replace: Mapping[str, bytes] | None = None) -> None:
+    """Rewrite a model ``.zip`` with every member LZMA-compressed (in place, atomically),
+    the members named in ``replace`` (name -> content) with their new content.
 
     SB3 and SBX store the ``data`` member uncompressed, and SBX pickles the parameters there
     twice (``policy`` and ``actor``): about 5.7 MB for a 128x128 SAC, 1.7 MB compressed. The
@@ -42,10 +43,11 @@ def compact_model_zip(path: str | Path) -> None:
     """
     path = Path(path)
     tmp = path.with_name(path.stem + ".compact.tmp.zip")
+    new = dict(replace or {})
     with zipfile.ZipFile(path) as src, zipfile.ZipFile(tmp, "w",
                                                        compression=zipfile.ZIP_LZMA) as dst:
         for info in src.infolist():
-            dst.writestr(info.filename, src.read(info.filename))
+            dst.writestr(info.filename, new.get(info.filename, src.read(info.filename)))
     os.replace(tmp, path)
 
 
