@@ -154,17 +154,10 @@ def test_shipping_a_fine_tuned_run_is_refused_in_one_line_before_anything_is_cop
     from ftfc_gym.training.hyperparams import load_settings
 
     recipe = AGENTS["sac-rate-nominal"]
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "best.zip").write_bytes(b"not read")
     settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
                              recipe.hyperparams).to_dict()
-    record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
-              "scenario": recipe.scenario, "trained_timesteps": 1500, "settings": settings,
-              "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario},
-              "init_from": str(tmp_path / "parent"),
-              "init_record": {"trained_timesteps": 1000, "settings": settings}}
-    (run / "train.json").write_text(json.dumps(record))
+    run, record = _run_folder(tmp_path, recipe.name, init_from=str(tmp_path / "parent"),
+                              init_record={"trained_timesteps": 1000, "settings": settings})
     package = tmp_path / "package"
     package.mkdir()
     monkeypatch.setattr(cards, "AGENTS_DIR", package)  # the real package stays untouched
@@ -519,22 +512,22 @@ def test_a_card_command_pins_the_caps_its_run_trained_with():
     assert pinned_hyperparams(plain, recipe) == []
 
 
-def _v1_run(tmp_path, name):
-    """A run folder of agent ``name``'s recipe trained on plant v1 (the model file unread)."""
+def _run_folder(tmp_path, name, model=b"not read", **extra):
+    """A run folder of agent ``name``'s recipe (the model file unread) whose ``train.json``
+    holds the recipe's record with ``extra`` on top: ``(folder, record)``."""
     from ftfc_gym.training.hyperparams import load_settings
 
     recipe = AGENTS[name]
     run = tmp_path / "run"
     run.mkdir()
-    (run / "best.zip").write_bytes(b"the new model")
+    (run / "best.zip").write_bytes(model)
     settings = load_settings(recipe.algorithm, recipe.env_id, recipe.backend,
                              recipe.hyperparams).to_dict()
     record = {"algorithm": recipe.algorithm, "backend": recipe.backend, "env_id": recipe.env_id,
               "scenario": recipe.scenario, "trained_timesteps": 1500, "settings": settings,
-              "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario},
-              "plant_version": "v1", "observation_regime": "sensors"}
+              "env_kwargs": {**recipe.env_kwargs, "scenario": recipe.scenario}, **extra}
     (run / "train.json").write_text(json.dumps(record))
-    return run
+    return run, record
 
 
 @pytest.mark.parametrize("evaluation_fails", [False, True])
@@ -549,7 +542,8 @@ def test_shipping_evaluates_the_new_model_with_its_own_contract_and_restores_on_
     from ftfc_gym.controllers.agents import V0_CONTRACT, shipped_contract
 
     name = "sac-rate-faults"
-    run = _v1_run(tmp_path, name)
+    run, _ = _run_folder(tmp_path, name, b"the new model", plant_version="v1",
+                         observation_regime="sensors")
     package = tmp_path / "package"
     (package / name).mkdir(parents=True)
     old = {"model.zip": b"the old model", "actor.npz": b"the old actor",
