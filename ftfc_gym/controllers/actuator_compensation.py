@@ -40,6 +40,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ftfc_gym.controllers.effector_limits import step_box
+
 if TYPE_CHECKING:
     from ftfc_gym.aircraft.effectors import Effector
     from ftfc_gym.aircraft.plant_model import PlantModel
@@ -122,6 +124,19 @@ class ActuatorCompensation:
             hi = np.where(outside, x, hi)
         return lo, hi
 
+    def target_box(self, lower: np.ndarray, upper: np.ndarray, rate_incr: np.ndarray,
+                   rate_decr: np.ndarray, u_measured: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """The box (rad) an inversion law's targets are allocated in, from the travel ``[lower,
+        upper]`` (rad), the rate limits (rad/s) and the measured positions ``u_measured``
+        (rad): with a lag, the targets of :meth:`command_box`'s commands; without one
+        (:attr:`active` False), the travel a surface can reach in one sample (``step_box``)."""
+        if self.active:
+            c_lo, c_hi = self.command_box(lower, upper, rate_incr, rate_decr, u_measured)
+            return self.targets(c_lo, u_measured), self.targets(c_hi, u_measured)
+        box = step_box(lower, upper, rate_incr, rate_decr, u_measured, self.dt)
+        return box.lower, box.upper
+
     def targets(self, command: np.ndarray, u_measured: np.ndarray) -> np.ndarray:
         """The targets (rad) whose :meth:`command` from ``u_measured`` (rad) is ``command``
         (rad): with ``tau_c = 0``, where the nominal lags put the surfaces one sample later."""
@@ -129,7 +144,10 @@ class ActuatorCompensation:
 
     def command(self, target: np.ndarray, u_measured: np.ndarray) -> np.ndarray:
         """The command (rad) that moves surfaces measured at ``u_measured`` (rad) towards
-        ``target`` (rad) with the time constant ``tau_c`` through the nominal lags."""
+        ``target`` (rad) with the time constant ``tau_c`` through the nominal lags; the target
+        itself when no surface has a lag (:attr:`active` False)."""
+        if not self.active:
+            return target
         return u_measured + self.gain * (target - u_measured)
 
 

@@ -64,7 +64,7 @@ from ftfc_gym.controllers.base import (
     env_inputs,
 )
 from ftfc_gym.controllers.config_fields import check_field_types
-from ftfc_gym.controllers.effector_limits import step_box, travel_box
+from ftfc_gym.controllers.effector_limits import travel_box
 from ftfc_gym.controllers.model_context import (
     ModelContext,
     check_onboard_model,
@@ -75,6 +75,7 @@ from ftfc_gym.controllers.model_context import (
 from ftfc_gym.controllers.ndi_mpc.config import CONTROL_DT_S, REFERENCE_TIME_CONSTANTS
 from ftfc_gym.controllers.observation_reader import ObservationReader
 from ftfc_gym.controllers.rate_loop.command import (
+    ATTAINED_TOL,
     ATTITUDE_LOOP,
     ATTITUDE_TIME_CONSTANTS,
     INTEGRAL_GAIN,
@@ -110,7 +111,6 @@ the reference model (project default, chosen on seeds 0-4). It must stay below 1
 ``tau_e = tau`` the reference model cancels out of ``nu = (r_f - w_rm) / tau + (w_rm - w) / tau_e
 = (r_f - w) / tau``, and with it the hedging."""
 
-_ATTAINED_TOL = 1e-6  # rad/s², as ndi-pinv's attained test
 
 
 @dataclass(frozen=True)
@@ -288,20 +288,15 @@ class IndiController:
         dnu = nu - wdot_f
         lo, hi = travel_box(limits, u_meas, self.config.use_fdi)
         act = self.actuators
-        if act.active:  # the targets whose lead commands keep each lag in its rate box
-            c_lo, c_hi = act.command_box(lo, hi, limits.rate_incr, limits.rate_decr, u_meas)
-            t_lo, t_hi = act.targets(c_lo, u_meas), act.targets(c_hi, u_meas)
-        else:
-            box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_meas, self.dt)
-            t_lo, t_hi = box.lower, box.upper
+        t_lo, t_hi = act.target_box(lo, hi, limits.rate_incr, limits.rate_decr, u_meas)
         du = pseudo_inverse_allocate(g, dnu, t_lo - u0, t_hi - u0, self._w, self._zeros)
         hedge = g.dot(du) - dnu
-        self.command.attained = bool(np.all(np.abs(hedge) < _ATTAINED_TOL))
+        self.command.attained = bool(np.all(np.abs(hedge) < ATTAINED_TOL))
         self.hedge[:] = hedge if self.config.hedging else 0.0
         self.reference_model[:] = w_rm + self.dt * (a_rm + self.hedge)
         self.pseudo_control[:] = nu
         self.acceleration[:] = wdot_f
-        u_cmd = act.command(u0 + du, u_meas) if act.active else u0 + du
+        u_cmd = act.command(u0 + du, u_meas)
         return self.plumbing.action(u_cmd, self.reader.throttle_command(obs))
 
 

@@ -30,7 +30,7 @@ from ftfc_gym.controllers.base import (
     env_inputs,
 )
 from ftfc_gym.controllers.config_fields import check_field_types
-from ftfc_gym.controllers.effector_limits import step_box, travel_box
+from ftfc_gym.controllers.effector_limits import travel_box
 from ftfc_gym.controllers.model_context import (
     ModelContext,
     check_onboard_model,
@@ -41,6 +41,7 @@ from ftfc_gym.controllers.model_context import (
 from ftfc_gym.controllers.ndi_mpc.config import CONTROL_DT_S, REFERENCE_TIME_CONSTANTS
 from ftfc_gym.controllers.observation_reader import ObservationReader
 from ftfc_gym.controllers.rate_loop.command import (
+    ATTAINED_TOL,
     ATTITUDE_LOOP,
     ATTITUDE_TIME_CONSTANTS,
     INTEGRAL_GAIN,
@@ -186,17 +187,12 @@ class _NdiPinvController:
             filtered.tolist(), self._decay, m.pqr.tolist(), f.tolist(), strict=True)])
         lo, hi = travel_box(limits, u_prev, self.config.use_fdi)
         act = self.actuators
-        if act.active:  # the targets whose lead commands keep each lag in its rate box
-            c_lo, c_hi = act.command_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev)
-            t_lo, t_hi = act.targets(c_lo, u_prev), act.targets(c_hi, u_prev)
-        else:
-            box = step_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev, dt)
-            t_lo, t_hi = box.lower, box.upper
+        t_lo, t_hi = act.target_box(lo, hi, limits.rate_incr, limits.rate_decr, u_prev)
         u = pseudo_inverse_allocate(g, v, t_lo, t_hi, self._w, u_prev)
         # the same BLAS product as g @ u; a NaN error counts as not attained, as np.max's
-        self._command.attained = all(abs(a - b) < 1e-6 for a, b in zip(
+        self._command.attained = all(abs(a - b) < ATTAINED_TOL for a, b in zip(
             g.dot(u).tolist(), v.tolist(), strict=True))
-        u_cmd = act.command(u, u_prev) if act.active else u
+        u_cmd = act.command(u, u_prev)
         return self.plumbing.action(u_cmd, self.reader.throttle_command(obs))
 
 

@@ -27,12 +27,17 @@ from ftfc_gym.controllers.observation_reader import Measured, ObservationReader
 from ftfc_gym.guidance import AttitudeToRates, AttitudeToRatesConfig
 from ftfc_gym.guidance._common import wrap_pi
 
-__all__ = ["ATTITUDE_LOOP", "ATTITUDE_MODEL", "ATTITUDE_TIME_CONSTANTS",
+__all__ = ["ATTAINED_TOL", "ATTITUDE_LOOP", "ATTITUDE_MODEL", "ATTITUDE_TIME_CONSTANTS",
            "ATTITUDE_YAW_TIME_CONSTANT_S", "INTEGRAL_GAIN", "INTEGRAL_LIMIT_DEG_S",
            "SIDESLIP_FILTER_S", "AttitudeModelConfig", "AttitudeReferenceModel",
            "CommandFilter", "NdiRateCommand", "RateIntegral", "RateReferenceSource",
            "attitude_loop_config",
            "first_order_horizon"]
+
+ATTAINED_TOL = 1e-6
+"""rad/s²: an allocation attains the commanded angular acceleration when every axis's shortfall
+is below this (:attr:`NdiRateCommand.attained`; a NaN shortfall does not attain). The
+pseudo-inverse loops (``ndi-pinv``, ``indi``) test against it."""
 
 ATTITUDE_LOOP = AttitudeToRatesConfig(k_theta=2.0, k_beta=2.0, p_max=math.radians(15.0),
                                       roll_about_velocity_vector=True)
