@@ -30,6 +30,7 @@ from ftfc_gym.controllers.effector_limits import EffectorLimits
 from ftfc_gym.controllers.model_context import (
     RUDDER_FRACTION_STEP,
     PlantV1Limits,
+    QuantisedFraction,
     actuator_lags,
     resolve_plant_assumption,
 )
@@ -254,6 +255,31 @@ def test_rudder_fraction_is_conservative_and_does_not_flicker():
         fractions.append(f)
     assert len(set(fractions)) <= 2  # airspeed noise moves it by at most one step
     assert NOMINAL.fraction(base) - min(fractions) < 2.5 * RUDDER_FRACTION_STEP
+
+
+def test_a_quantised_fraction_follows_down_at_once_up_by_two_steps_and_to_full_travel():
+    held = QuantisedFraction(0.25)
+    assert held(0.6) == 0.5  # rounded down: never more travel than measured
+    assert held(0.76) == 0.5  # one step up: noise, held
+    assert held(1.0 - 1e-3) == 0.5
+    assert held(0.49) == 0.25  # down: at once
+    assert held(0.74) == 0.25
+    assert held(0.75) == 0.75  # two steps up
+    assert held(1.0) == 1.0  # full travel, though only one step up
+    floor = QuantisedFraction(0.01, minimum_steps=1)
+    assert floor(0.0) == 0.01
+    with pytest.raises(ValueError, match="step"):
+        QuantisedFraction(0.0)
+
+
+def test_the_rudder_fraction_returns_to_full_travel_when_slowing_down():
+    """The limits give the rudders their whole travel back below the ratio changer's
+    full-travel speed, after following it down just above (one step short before)."""
+    limits = PlantV1Limits(PlantModel("v1"), resolve_effector_set("paper"))
+    full_kts = NOMINAL.full_kts
+    above = limits.rudder_fraction((full_kts + 0.3) * KT)
+    assert above < 1.0
+    assert limits.rudder_fraction((full_kts - 5.0) * KT) == 1.0
 
 
 def test_the_outboard_aileron_lockout_holds_through_flap_transducer_noise():

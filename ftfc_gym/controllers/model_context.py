@@ -41,8 +41,8 @@ from ftfc_gym.controllers.effector_limits import EffectorLimits
 from ftfc_gym.controllers.observation_reader import Measured, ObservationReader, estimate_weight_lb
 
 __all__ = ["AILERON_UNLOCK_STEP", "ONBOARD_MODELS", "PLANT_ASSUMPTIONS", "RUDDER_FRACTION_STEP",
-           "ModelContext",
-           "PlantV1Limits", "actuator_lags", "check_onboard_model", "check_plant_options",
+           "ModelContext", "PlantV1Limits", "QuantisedFraction", "actuator_lags",
+           "check_onboard_model", "check_plant_options",
            "onboard_aero", "plant_for_env", "resolve_plant_assumption"]
 
 ONBOARD_MODELS: tuple[str, ...] = ("fit", "plant-tables")
@@ -158,6 +158,37 @@ def actuator_lags(plant: PlantModel, effectors: Sequence[Effector]) -> tuple[flo
     return tuple(float(e.lag_s) for e in effectors)
 
 
+class QuantisedFraction:
+    """A travel fraction in [0, 1] followed in quanta with hysteresis, so that limits built on
+    it change only when the fraction really moves, not with its measurement's noise.
+
+    The fraction is rounded down to a multiple of ``step`` (never above the true one); the
+    value held falls at once when the rounded fraction falls, and rises only when it is two
+    steps above, or when the fraction reaches 1 (full travel: a last step that could never be
+    two above).
+
+    Args:
+        step: the quantum, a fraction in (0, 1].
+        minimum_steps: the fewest steps held (the value never falls below ``minimum_steps *
+            step``).
+    """
+
+    def __init__(self, step: float, minimum_steps: int = 0) -> None:
+        if not (math.isfinite(step) and 0.0 < step <= 1.0):
+            raise ValueError(f"step must be a fraction in (0, 1], got {step!r}")
+        self.step = step
+        self.minimum_steps = minimum_steps
+        self._held: int | None = None
+
+    def __call__(self, fraction: float) -> float:
+        """The fraction the limits use for the measured ``fraction`` (in [0, 1])."""
+        steps = max(self.minimum_steps, math.floor(fraction / self.step + 1e-9))
+        held = self._held
+        if held is None or steps < held or steps >= held + 2 or fraction >= 1.0:
+            self._held = held = steps
+        return held * self.step
+
+
 class PlantV1Limits:
     """Plant version v1's travel limits on the controlled surfaces: the outboard ailerons'
     lockout at the measured outboard flap angle
@@ -186,29 +217,22 @@ class PlantV1Limits:
     def reset(self) -> None:
         """Forget the rudder fraction and the lockout fraction followed (call at an episode
         start)."""
-        self._steps: int | None = None
-        self._unlock_steps: int | None = None
+        self._rudder_held = QuantisedFraction(RUDDER_FRACTION_STEP, minimum_steps=1)
+        self._unlock_held = QuantisedFraction(AILERON_UNLOCK_STEP)
 
     def rudder_fraction(self, vcas: float) -> float:
         """The rudders' travel fraction the limits use at calibrated airspeed ``vcas`` (m/s):
-        the schedule's, rounded down to :data:`RUDDER_FRACTION_STEP`, rising only by two steps."""
-        f = self.schedule.fraction(vcas / KT) if math.isfinite(vcas) else 1.0
-        steps = max(1, math.floor(f / RUDDER_FRACTION_STEP + 1e-9))
-        if self._steps is None or steps < self._steps or steps >= self._steps + 2:
-            self._steps = steps
-        return self._steps * RUDDER_FRACTION_STEP
+        the schedule's, followed in steps of :data:`RUDDER_FRACTION_STEP`
+        (:class:`QuantisedFraction`, at least one step)."""
+        return self._rudder_held(
+            self.schedule.fraction(vcas / KT) if math.isfinite(vcas) else 1.0)
 
     def aileron_unlock(self, flap_deg: float) -> float:
         """The outboard ailerons' freedom the limits use at the measured outboard flap angle
         ``flap_deg`` (deg): :func:`~ftfc_gym.aircraft.effectors.outboard_aileron_unlocked`,
-        rounded down to :data:`AILERON_UNLOCK_STEP`, rising only by two steps (0 at flaps up
-        whatever the transducer's noise)."""
-        f = outboard_aileron_unlocked(flap_deg)
-        steps = math.floor(f / AILERON_UNLOCK_STEP + 1e-9)
-        if (self._unlock_steps is None or steps < self._unlock_steps
-                or steps >= self._unlock_steps + 2 or f >= 1.0):
-            self._unlock_steps = steps
-        return self._unlock_steps * AILERON_UNLOCK_STEP
+        followed in steps of :data:`AILERON_UNLOCK_STEP` (:class:`QuantisedFraction`: 0 at
+        flaps up whatever the transducer's noise)."""
+        return self._unlock_held(outboard_aileron_unlocked(flap_deg))
 
     def key(self, vcas: float, positions_all: np.ndarray | None) -> tuple[float, float]:
         """``(rudder fraction, outboard-aileron freedom)`` at this sample (flaps up without
