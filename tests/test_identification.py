@@ -79,6 +79,31 @@ def test_rls_holds_without_excitation_and_the_covariance_stays_bounded():
     assert np.all(est.std() <= est.prior_std + 1e-12)
 
 
+def test_rls_std_is_that_of_the_current_information_matrix():
+    """The standard deviations are computed once per learnt sample; every read, held samples
+    and resets included, equals the covariance's diagonal of the information matrix then."""
+    est = _rls()
+    rng = np.random.default_rng(2)
+
+    def fresh():
+        return np.sqrt(np.diag(est.covariance()))
+
+    assert np.array_equal(est.std(), est.prior_std)
+    for k in range(300):
+        if k < 150:
+            phi = np.array([1.0, 0.02 * math.sin(1.3 * k * DT), 0.01 * math.cos(2.1 * k * DT)])
+        else:  # steady: held samples
+            phi = np.array([1.0, 0.001, 0.0])
+        est.update(phi, float(0.2 * phi[1]) + 1e-3 * rng.normal())
+        assert np.array_equal(est.std(), fresh())
+    learnt = est.std()
+    learnt[:] = 0.0  # a caller's copy: writing it changes nothing
+    assert np.array_equal(est.std(), fresh())
+    assert np.all(est.std() < est.prior_std)
+    est.reset()
+    assert np.array_equal(est.std(), est.prior_std)
+
+
 def test_rls_bounds_and_bad_input():
     est = _rls(lower=[-1.0, -0.05, -1.0], upper=[1.0, 0.05, 1.0])
     for k in range(500):

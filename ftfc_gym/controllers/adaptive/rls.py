@@ -81,12 +81,16 @@ class GatedRls:
         self._lam_exc = math.exp(-dt / excitation_s)
         self._bias_gain = None if bias_time_s is None else 1.0 - math.exp(-dt / bias_time_s)
         self._r0 = np.diag(1.0 / std[self._idx] ** 2)
+        self._prior_mean_active = mean[self._idx]
+        self._prior_std_active = std[self._idx]
+        self._bias = 0 if self._idx.size and self._idx[0] == 0 else None
         self.reset()
 
     def reset(self) -> None:
         """Back to the prior (mean and covariance) and an empty excitation monitor."""
         self.theta = self.prior_mean.copy()
         self._R = self._r0.copy()
+        self._std: np.ndarray | None = None  # std() of the current R (None: not computed)
         self._mean = np.zeros(self._idx.size)
         self._var = np.zeros(self._idx.size)
         self.samples = 0
@@ -102,7 +106,7 @@ class GatedRls:
     def excitation(self) -> np.ndarray:
         """(n_active,) running standard deviation of each active regressor times its prior
         standard deviation (units of ``y``)."""
-        return np.sqrt(self._var) * self.prior_std[self._idx]
+        return np.sqrt(self._var) * self._prior_std_active
 
     def update(self, phi: np.ndarray, y: float) -> bool:
         """One sample; returns True if it was learnt (False: held by the excitation gate)."""
@@ -117,34 +121,37 @@ class GatedRls:
         th = self.theta[self._idx]
         self.residual = float(y - x @ th)
         exc = self.excitation()
-        if self.bias_gate_index() is not None:
+        bias = self._bias
+        if bias is not None:
             exc = exc[1:]  # the constant regressor carries no excitation
-        self.gate_ratio = float(np.max(exc)) / self.dead_zone if exc.size else 0.0
-        if exc.size == 0 or float(np.max(exc)) < self.dead_zone:
+        largest = float(np.max(exc)) if exc.size else 0.0
+        self.gate_ratio = largest / self.dead_zone if exc.size else 0.0
+        if exc.size == 0 or largest < self.dead_zone:
             self.held += 1
-            b = self.bias_gate_index()
-            if b is not None and self._bias_gain is not None:
+            if bias is not None and self._bias_gain is not None:
                 gain = 1.0 if self.updates == 0 and self.held == 1 else self._bias_gain
-                self.theta[self._idx[b]] += gain * self.residual
+                self.theta[self._idx[bias]] += gain * self.residual
                 self._clip()
             return False
         lam = self.forgetting
         R = self._R
+        self._std = None
         # information form: the prior mean enters through R0 theta0 (stabilised forgetting
         # towards the prior); b = R theta before the update
-        b = R @ (th - self.prior_mean[self._idx])
+        mean0 = self._prior_mean_active
+        b = R @ (th - mean0)
         R *= lam
         R += (1.0 - lam) * self._r0 + self.weight * np.outer(x, x)
-        yb = y - x @ self.prior_mean[self._idx]
+        yb = y - x @ mean0
         b = lam * b + self.weight * x * yb
-        self.theta[self._idx] = self.prior_mean[self._idx] + np.linalg.solve(R, b)
+        self.theta[self._idx] = mean0 + np.linalg.solve(R, b)
         self._clip()
         self.updates += 1
         return True
 
     def bias_gate_index(self) -> int | None:
         """Index (among the active parameters) of the bias, if the first parameter is active."""
-        return 0 if self._idx.size and self._idx[0] == 0 else None
+        return self._bias
 
     def _clip(self) -> None:
         np.clip(self.theta, self.lower, self.upper, out=self.theta)
@@ -157,8 +164,11 @@ class GatedRls:
         return out
 
     def std(self) -> np.ndarray:
-        """(n,) parameter standard deviations."""
-        return np.sqrt(np.diag(self.covariance()))
+        """(n,) parameter standard deviations (computed once per learnt sample: a held sample
+        leaves the information matrix, and with it the covariance, as it was)."""
+        if self._std is None:
+            self._std = np.sqrt(np.diag(self.covariance()))
+        return self._std.copy()
 
     def information_ratio(self) -> np.ndarray:
         """(n,) ``R_ii / R0_ii`` (1: nothing learnt beyond the prior; 1 for inactive ones)."""
