@@ -21,7 +21,6 @@ import ftfc_gym.envs  # noqa: F401  registers the IDs
 from ftfc_gym.cli.main import main
 from ftfc_gym.controllers.agents import agent_path, shipped_contract
 from ftfc_gym.controllers.registry import make_policy
-from ftfc_gym.controllers.rl.policy import CheckpointError
 from ftfc_gym.errors import UserInputError
 from ftfc_gym.evaluation import backends
 from ftfc_gym.evaluation.checks import check_backend, check_policy_fits, check_same_files
@@ -274,12 +273,13 @@ def test_a_local_ray_cluster_ends_with_its_campaign(tmp_path):
     assert not alive, f"left behind: {alive}"
 
 
-def test_an_agent_on_the_sensor_observation_is_told_about_privileged():
-    """A v0-contract agent on the default (sensor) observation lacks the truth channels: the
-    refusal names them and the keyword that adds them."""
-    env = gym.make(RATE, duration_s=1.0, effectors="paper")
-    try:
-        with pytest.raises(CheckpointError, match=r"thrust_1.*privileged=True"):
-            make_policy("ppo-rate", env)
-    finally:
-        env.close()
+def test_a_model_on_the_sensor_observation_is_told_about_privileged():
+    """A model trained with the truth channels (``privileged=True``), bound to the default
+    (sensor) observation: the refusal names the channels and the keyword that adds them."""
+    from ftfc_gym.envs.layout import observation_layout
+    from ftfc_gym.envs.scaling import ObservationActionTransform
+
+    trained = ObservationActionTransform.from_layout(observation_layout("rate", privileged=True))
+    with pytest.raises(ValueError, match=r"thrust_1.*privileged=True"):
+        trained.bind(observation_layout("rate"))
+    trained.bind(observation_layout("rate", privileged=True))

@@ -275,7 +275,10 @@ def test_the_warning_is_one_stderr_line_once_per_process():
 def test_no_warning_on_the_training_version_or_when_a_version_is_unknown(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert rv.warn_plant_mismatch(agent_path("ppo-rate"), {}, _stub_env("v0")) is None
+        for name in shipped_agents():  # each agent on the plant its card names
+            plant = json.loads((AGENTS_DIR / name / "card.json").read_text()).get(
+                "plant_version", "v0")
+            assert rv.warn_plant_mismatch(agent_path(name), {}, _stub_env(plant)) is None
         plain = tmp_path / "model.zip"  # a plain SB3 file: no card, no record
         assert rv.warn_plant_mismatch(plain, {}, _stub_env("v1")) is None
         assert rv.warn_plant_mismatch(plain, {"env_kwargs": {}}, _stub_env(None)) is None
