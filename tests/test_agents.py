@@ -219,6 +219,40 @@ def test_the_survival_bar_applies_to_every_fault_trained_rate_agent():
         assert any(b.startswith("survives") for b in bars) == fault_trained, name
 
 
+def test_the_attitude_agent_is_held_to_the_8_percent_target_with_the_anchors_figure():
+    from ftfc_gym.training.model_cards import _bars
+
+    row = {"scenario": "nominal-attitude", "nmae_mean": 0.2539, "nmae_dvk_mean": 0.1114,
+           "survived": 5, "held": 5, "episodes": 5}
+    (bar,) = _bars(AGENTS["sac-attitude"], [row], None)
+    assert bar["bar"] == "nMAE <= 8 % on nominal-attitude, mean over 5 seeds"
+    assert not bar["met"]
+    assert bar["measured"] == "25.39 %; 11.14 % under Dally & van Kampen's definition"
+    (bar,) = _bars(AGENTS["sac-attitude"], [{**row, "nmae_mean": 0.079}], None)
+    assert bar["met"]
+    assert not [b for b in _bars(AGENTS["sac-rate-faults"], [row], None)
+                if "nominal-attitude" in b["bar"]]  # a rate agent: not its bar
+
+
+def test_the_attitude_agent_flies_at_the_control_step_it_was_trained_at():
+    from ftfc_gym.controllers.agents import shipped_contract
+    from ftfc_gym.controllers.rl.policy import CheckpointError
+
+    contract = shipped_contract("sac-attitude")
+    step = AGENTS["sac-attitude"].env_kwargs["control_dt"]
+    assert contract["control_dt"] == step
+    env = gym.make(AGENTS["sac-attitude"].env_id, duration_s=1.0, **contract)
+    assert env.unwrapped.control_dt == step
+    env.close()
+    other = {k: v for k, v in contract.items() if k != "control_dt"}
+    env = gym.make(AGENTS["sac-attitude"].env_id, duration_s=1.0, **other)
+    try:
+        with pytest.raises(CheckpointError, match="control step"):
+            make_policy("sac-attitude", env)
+    finally:
+        env.close()
+
+
 def _report(**passed: bool):
     from ftfc_gym.assessment.criteria import load_criteria
     from ftfc_gym.assessment.report import CriterionResult, Report

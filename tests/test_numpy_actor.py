@@ -32,7 +32,9 @@ def test_numpy_actor_matches_the_model_along_a_flight(name):
         a_numpy, _ = actor.predict(obs)
         assert a_numpy.dtype == np.float32 and a_numpy.shape == a_model.shape
         np.testing.assert_allclose(a_numpy, a_model, rtol=0, atol=ACTION_TOLERANCE)
-        obs, *_ = env.step(a_model)
+        obs, _, terminated, truncated, _ = env.step(a_model)
+        if terminated or truncated:  # 3 s: 30 steps at the attitude agent's 0.1-s step
+            break
     batch = np.stack([obs, obs])
     np.testing.assert_array_equal(actor.act(batch), np.stack([actor.act(obs)] * 2))
     np.testing.assert_array_equal(actor_arrays(model).weights[0], actor.weights[0])

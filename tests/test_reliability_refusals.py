@@ -21,6 +21,7 @@ import ftfc_gym.envs  # noqa: F401  registers the IDs
 from ftfc_gym.cli.main import main
 from ftfc_gym.controllers.agents import agent_path, shipped_contract
 from ftfc_gym.controllers.registry import make_policy
+from ftfc_gym.controllers.rl.policy import CheckpointError
 from ftfc_gym.errors import UserInputError
 from ftfc_gym.evaluation import backends
 from ftfc_gym.evaluation.checks import check_backend, check_policy_fits, check_same_files
@@ -283,3 +284,35 @@ def test_a_model_on_the_sensor_observation_is_told_about_privileged():
     with pytest.raises(ValueError, match=r"thrust_1.*privileged=True"):
         trained.bind(observation_layout("rate"))
     trained.bind(observation_layout("rate", privileged=True))
+
+
+def test_a_model_flown_at_another_control_step_than_trained_is_refused(tmp_path):
+    """Regression: a model trained at 0.1 s flew a default 0.02-s env with nothing said, its
+    per-step increments then five times as fast as trained."""
+    import json
+    import shutil
+    import zipfile
+
+    from ftfc_gym.controllers.rl.policy import MODEL_MEMBER
+    from ftfc_gym.training.model_files import compact_model_zip
+
+    path = tmp_path / "model.zip"
+    shutil.copy(agent_path("ppo-rate"), path)
+    with zipfile.ZipFile(path) as archive:
+        member = json.loads(archive.read(MODEL_MEMBER))
+    member["training"]["env_kwargs"]["control_dt"] = 0.1
+    compact_model_zip(path, {MODEL_MEMBER: json.dumps(member).encode()})
+    contract = shipped_contract("ppo-rate")
+    env = gym.make(RATE, duration_s=1.0, **contract)
+    try:
+        with pytest.raises(CheckpointError, match=r"control step of 0\.1 s.*0\.02 s.*"
+                                                  r"control_dt=0\.1"):
+            make_policy(f"ppo:{path}", env)
+    finally:
+        env.close()
+    env = gym.make(RATE, duration_s=1.0, control_dt=0.1, **contract)
+    try:
+        obs, _ = env.reset(seed=0)
+        make_policy(f"ppo:{path}", env).predict(obs)
+    finally:
+        env.close()

@@ -260,16 +260,20 @@ def test_a_shipped_agent_on_another_plant_version_warns_naming_both(name):
 
 
 def test_the_warning_is_one_stderr_line_once_per_process():
+    import ftfc_gym.agents
+
     path = agent_path("sac-attitude")
+    trained = ftfc_gym.agents.plant_version("sac-attitude")
+    other = "v1" if trained == "v0" else "v0"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")  # Python's own filter: once per location and text
         for _ in range(3):  # three episodes bind the agent: one warning
-            rv.warn_plant_mismatch(path, {}, _stub_env("v1"))
+            rv.warn_plant_mismatch(path, {}, _stub_env(other))
     assert len(caught) == 1
     w = caught[0]
     shown = warnings.formatwarning(w.message, w.category, w.filename, w.lineno, w.line)
-    assert shown == ("ftfc-gym:0: PlantVersionWarning: sac-attitude was trained on plant v0; "
-                     "this env flies plant v1\n")
+    assert shown == (f"ftfc-gym:0: PlantVersionWarning: sac-attitude was trained on plant "
+                     f"{trained}; this env flies plant {other}\n")
 
 
 def test_no_warning_on_the_training_version_or_when_a_version_is_unknown(tmp_path):

@@ -60,6 +60,11 @@ SINGLE_FAULT_RATE_SCENARIOS: tuple[str, ...] = ("stabiliser-runaway", "elevator-
 _NMAE_BAR = 0.03
 """The agents' tracking bar: nMAE <= 3 % on ``nominal`` (mean over 5 seeds)."""
 
+_ATTITUDE_NMAE_BAR = 0.08
+"""The attitude agent's tracking target: nMAE <= 8 % on ``nominal-attitude`` (mean over 5
+seeds, the campaigns' light turbulence and sensor noise; project target, where ``ndi-mpc``
+scores about 7 %)."""
+
 LEGACY_OBSERVATION_REGIME = "privileged"
 """The regime of a training record that does not name one: before records named it, every
 observation held every channel, the truth channels (thrust, alphadot) included."""
@@ -129,20 +134,25 @@ def evaluate_agent_table(policy: str, env_id: str, task: str, fdi_mode: str | No
     records = iter(run_jobs(jobs, workers=workers, progress=False))
     rows = []
     for sc, run_seeds in plan:
-        nmaes, passed, survived, held = [], 0, 0, 0
+        nmaes, dvk, passed, survived, held = [], [], 0, 0, 0
         for _ in run_seeds:
             rec = next(records)
             ep = rec.episode
-            value = (ep.get("metrics") or {}).get("nmae_mean")
+            metrics = ep.get("metrics") or {}
+            value = metrics.get("nmae_mean")
             if value is not None and math.isfinite(value):
                 nmaes.append(float(value))
+            value = metrics.get("nmae_dvk_mean")  # the attitude task's anchor definition
+            if value is not None and math.isfinite(value):
+                dvk.append(float(value))
             passed += bool(ep.get("passed"))
             survived += not bool(ep.get("terminated"))
             held += kept_envelope(rec.report, bool(ep.get("terminated")))
         rows.append({"scenario": sc, "episodes": len(run_seeds), "passed": passed,
                      "survived": survived, "held": held,
                      "nmae_mean": sum(nmaes) / len(nmaes) if nmaes else None,
-                     "nmae_worst": max(nmaes) if nmaes else None})
+                     "nmae_worst": max(nmaes) if nmaes else None,
+                     **({"nmae_dvk_mean": sum(dvk) / len(dvk)} if dvk else {})})
     return rows
 
 
@@ -268,15 +278,22 @@ def _markdown(card: Mapping[str, Any]) -> str:
              f"{', '.join(str(s) for s in card['evaluation_seeds'])} (the reference scenario "
              f"{', '.join(str(s) for s in BAR_SEEDS)}), sensor noise and light turbulence)", "",
              f"Flown on {_plant_markdown(evaluated, card['env_id'])}.", "",
-             "(held: survived inside the flight envelope, every envelope criterion passed)",
-             "", "| scenario | passed | survived | held | nMAE mean | nMAE worst |",
-             "|---|---|---|---|---|---|"]
+             "(held: survived inside the flight envelope, every envelope criterion passed)"]
+    dvk = any("nmae_dvk_mean" in r for r in card["evaluation"])
+    if dvk:
+        lines += ["", "nMAE (DvK): the mean nMAE under Dally & van Kampen (2022)'s definition "
+                      "(each error over the reference's range, at least 10 deg), the one their "
+                      "2.64 % is quoted under."]
+    lines += ["", "| scenario | passed | survived | held | nMAE mean | nMAE worst |"
+              + (" nMAE (DvK) |" if dvk else ""), "|---|---|---|---|---|---|"
+              + ("---|" if dvk else "")]
     for r in card["evaluation"]:
         mean = "-" if r["nmae_mean"] is None else f"{100 * r['nmae_mean']:.2f} %"
         worst = "-" if r["nmae_worst"] is None else f"{100 * r['nmae_worst']:.2f} %"
+        anchor = "-" if r.get("nmae_dvk_mean") is None else f"{100 * r['nmae_dvk_mean']:.2f} %"
         lines.append(f"| {r['scenario']} | {r['passed']}/{r['episodes']} | "
                      f"{r['survived']}/{r['episodes']} | {r['held']}/{r['episodes']} | "
-                     f"{mean} | {worst} |")
+                     f"{mean} | {worst} |" + (f" {anchor} |" if dvk else ""))
     lines += ["", "## Quality bars", ""]
     for b in card["quality_bars"]:
         lines.append(f"- {'met' if b['met'] else '**missed**'}: {b['bar']} ({b['measured']})")
@@ -308,7 +325,8 @@ def _use_markdown(card: Mapping[str, Any]) -> list[str]:
 def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float | None
           ) -> list[dict[str, Any]]:
     """The agents' quality bars that apply to ``recipe``'s agent: tracking and beating trim
-    hold on ``nominal`` (rate task), and survival of the single faults (agents trained on a
+    hold on ``nominal`` (rate task), tracking on ``nominal-attitude`` (attitude task), and
+    survival of the single faults (agents trained on a
     fault distribution, ``random-faults``)."""
     by = {r["scenario"]: r for r in table}
     bars = []
@@ -320,6 +338,14 @@ def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float |
         if zero_nominal is not None:
             bars.append({"bar": "beats trim hold (zero) on nominal", "met": v < zero_nominal,
                          "measured": f"{100 * v:.2f} % vs zero {100 * zero_nominal:.2f} %"})
+    ref = by.get("nominal-attitude")
+    if task == "attitude" and ref is not None and ref["nmae_mean"] is not None:
+        v = ref["nmae_mean"]
+        dvk = ref.get("nmae_dvk_mean")
+        anchor = ("" if dvk is None else
+                  f"; {100 * dvk:.2f} % under Dally & van Kampen's definition")
+        bars.append({"bar": "nMAE <= 8 % on nominal-attitude, mean over 5 seeds",
+                     "met": v <= _ATTITUDE_NMAE_BAR, "measured": f"{100 * v:.2f} %{anchor}"})
     if task == "rate" and recipe.scenario == "random-faults":
         single = [r for r in table if r["scenario"] in SINGLE_FAULT_RATE_SCENARIOS]
         lost = [r["scenario"] for r in single if r["survived"] < r["episodes"]]

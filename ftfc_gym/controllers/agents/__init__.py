@@ -33,8 +33,9 @@ envs' default is now every control surface, the spoilers included) and the privi
 observation (their networks read the true thrust and angle-of-attack rate, which the default
 sensor observation does not hold)."""
 
-CONTRACT_KEYS: tuple[str, ...] = ("effectors", "privileged")
-"""The ``gym.make`` keywords that fix an agent's observation and action contract."""
+CONTRACT_KEYS: tuple[str, ...] = ("effectors", "privileged", "control_dt")
+"""The ``gym.make`` keywords that fix an agent's observation and action contract (the control
+step among them: an agent acts at the step it was trained at)."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,35 @@ def _rate_reward() -> list[dict[str, Any]]:
             {"type": "control_rate", "weight": 0.1}]
 
 
+def _attitude_reward() -> list[dict[str, Any]]:
+    """The attitude recipe's reward (a fresh list per call): the survival bonus plus half of a
+    coarse and half of a fine clipped L1 tracking term, the rate recipes' two-scale form on the
+    attitude errors: coarse scales 30, 30 and 5 deg (pitch, bank, sideslip; Dally & van
+    Kampen 2022's clipped L1 with their heavier sideslip weight, as scales), fine ones 2, 3
+    and 1 deg, in rad as the run was trained (project defaults, measured in
+    ``docs/log/2026-12-25-attitude-recipes.md``)."""
+    return [{"type": "survival", "bonus": 1.0},
+            {"type": "tracking_error", "weight": 0.5, "clip": 1.0,
+             "scales": {"theta": 0.5236, "phi": 0.5236, "beta": 0.0873}},
+            {"type": "tracking_error", "weight": 0.5, "clip": 1.0,
+             "scales": {"theta": 0.0349, "phi": 0.0524, "beta": 0.0175},
+             "name": "tracking_fine"}]
+
+
+_SAC_ATTITUDE: Mapping[str, Any] = MappingProxyType({
+    "env_wrapper": [{"ftfc_gym.envs.wrappers.ScaledObservationAction": {
+        "action_offset": "previous", "action_scale": 0.2, "action_mixing": "axes",
+        "obs_clip": 10.0}}],
+    "learning_rate": "lin_3e-4",
+    "policy_kwargs": {"net_arch": [64, 64], "layer_norm": True}})
+"""The attitude recipe's overrides of ``sac.yml`` (project defaults, after Dally & van Kampen
+2022, measured in ``docs/log/2026-12-25-attitude-recipes.md``): surface-rate actions (each
+step moves the surfaces from where they are by at most 0.2 of their half-travel, mixed per
+axis), 64x64 networks with layer-normalised critics and a linearly falling learning rate.
+The file's gamma, 0.995, is at the 0.1-s control step a 20-s horizon, which a 747's bank
+changes need (at 0.02 s with gamma 0.99 the runs did not learn the bank loop)."""
+
+
 _RATE = "ftfc_gym/B747-RateTracking-v1"
 _ATT = "ftfc_gym/B747-AttitudeTracking-v1"
 
@@ -136,9 +166,12 @@ AGENTS: Mapping[str, AgentRecipe] = MappingProxyType({r.name: r for r in (
                 {**_NOISY, "fdi_mode": "none"}, timesteps=2_500_000,
                 description="as ppo-rate, without the FDI report (passive fault tolerance "
                             "only)"),
-    AgentRecipe("sac-attitude", "sac", "sbx", _ATT, "random-faults-attitude", dict(_NOISY),
-                description="SAC (SBX) on the attitude task, random faults, sees the FDI "
-                            "report"),
+    AgentRecipe("sac-attitude", "sac", "sbx", _ATT, "random-attitude",
+                {**_NOISY, "duration_s": 30, "control_dt": 0.1, "reward": _attitude_reward()},
+                timesteps=500_000, hyperparams=dict(_SAC_ATTITUDE),
+                description="SAC (SBX) on the attitude task, random attitude references "
+                            "without faults, surface-rate actions at a 0.1-s control step, "
+                            "sees the FDI report"),
 )})
 """Every agent recipe, by name (shipped or not yet: see :func:`shipped_agents`)."""
 

@@ -450,7 +450,30 @@ def _bound_transform(info: CheckpointInfo, env: Any) -> ObservationActionTransfo
             transform.bind(env.unwrapped.layout)
         except ValueError as exc:
             raise CheckpointError(f"{info.path}: {exc}") from None
+    if env is not None:
+        _check_control_step(info, env)
     return transform
+
+
+def _check_control_step(info: CheckpointInfo, env: Any) -> None:
+    """Refuse an env whose control step is not the one the model was trained at (its training
+    record's ``control_dt``; the envs' default when the record has keywords without it; not
+    checked for a model without a training record). A model that moves its surfaces by
+    increments per step (``action_offset: previous``) would otherwise act five times as fast
+    at 0.02 s as trained at 0.1 s, with nothing said."""
+    from ftfc_gym.envs.layout import CONTROL_DT_S
+
+    kwargs = info.training.get("env_kwargs") if isinstance(info.training, Mapping) else None
+    if not isinstance(kwargs, Mapping):
+        return
+    trained = kwargs.get("control_dt", CONTROL_DT_S)
+    flown = getattr(getattr(env, "unwrapped", env), "control_dt", None)
+    if not isinstance(trained, (int, float)) or not isinstance(flown, (int, float)):
+        return
+    if abs(float(trained) - float(flown)) > 1e-9:
+        raise CheckpointError(f"{info.path}: the model was trained at a control step of "
+                              f"{float(trained):g} s; this env steps every {float(flown):g} s "
+                              f"(make the env with control_dt={float(trained):g})")
 
 
 def _warn_unpickling(path: Path, entries: tuple[str, ...]) -> None:
