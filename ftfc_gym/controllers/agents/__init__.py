@@ -114,15 +114,18 @@ def _rate_reward() -> list[dict[str, Any]]:
 def _attitude_reward() -> list[dict[str, Any]]:
     """The attitude recipe's reward (a fresh list per call): the survival bonus plus half of a
     coarse and half of a fine clipped L1 tracking term, the rate recipes' two-scale form on the
-    attitude errors: coarse scales 30, 30 and 5 deg (pitch, bank, sideslip; Dally & van
-    Kampen 2022's clipped L1 with their heavier sideslip weight, as scales), fine ones 2, 3
-    and 1 deg, in rad as the run was trained (project defaults, measured in
-    ``docs/log/2026-12-25-attitude-recipes.md``)."""
+    attitude errors (Dally & van Kampen 2022's clipped L1, as scales): coarse scales 30, 30
+    and 10 deg (pitch, bank, sideslip), fine ones 2, 3 and 3 deg, in rad as the run was
+    trained (project defaults, measured in ``docs/log/2026-12-25-attitude-recipes.md``). The
+    sideslip is weighted lighter than in their recipe (5 and 1 deg): with those scales a degree
+    of sideslip cost three to six times a degree of bank (now one to three times), and the
+    agents held their bank short of the reference rather than roll into the sideslip a 747's
+    roll brings."""
     return [{"type": "survival", "bonus": 1.0},
             {"type": "tracking_error", "weight": 0.5, "clip": 1.0,
-             "scales": {"theta": 0.5236, "phi": 0.5236, "beta": 0.0873}},
+             "scales": {"theta": 0.5236, "phi": 0.5236, "beta": 0.1745}},
             {"type": "tracking_error", "weight": 0.5, "clip": 1.0,
-             "scales": {"theta": 0.0349, "phi": 0.0524, "beta": 0.0175},
+             "scales": {"theta": 0.0349, "phi": 0.0524, "beta": 0.0524},
              "name": "tracking_fine"}]
 
 
@@ -131,13 +134,15 @@ _SAC_ATTITUDE: Mapping[str, Any] = MappingProxyType({
         "action_offset": "previous", "action_scale": 0.2, "action_mixing": "axes",
         "obs_clip": 10.0}}],
     "learning_rate": "lin_3e-4",
-    "policy_kwargs": {"net_arch": [64, 64], "layer_norm": True}})
+    "policy_kwargs": {"net_arch": [64, 64], "layer_norm": True},
+    "gamma": 0.98})
 """The attitude recipe's overrides of ``sac.yml`` (project defaults, after Dally & van Kampen
 2022, measured in ``docs/log/2026-12-25-attitude-recipes.md``): surface-rate actions (each
 step moves the surfaces from where they are by at most 0.2 of their half-travel, mixed per
-axis), 64x64 networks with layer-normalised critics and a linearly falling learning rate.
-The file's gamma, 0.995, is at the 0.1-s control step a 20-s horizon, which a 747's bank
-changes need (at 0.02 s with gamma 0.99 the runs did not learn the bank loop)."""
+axis), 64x64 networks with layer-normalised critics, a linearly falling learning rate and
+gamma 0.98, at the 0.1-s control step a 5-s horizon (at 0.02 s with gamma 0.99, a 2-s
+horizon, the runs did not learn the bank loop; the file's 0.995 scored worse on
+``nominal-attitude``)."""
 
 
 _RATE = "ftfc_gym/B747-RateTracking-v1"
