@@ -276,7 +276,9 @@ def _markdown(card: Mapping[str, Any]) -> str:
              "![learning curve](learning_curve.png)", "",
              f"## Evaluation (runner and criteria of `ftfc-gym compare`, seeds "
              f"{', '.join(str(s) for s in card['evaluation_seeds'])} (the reference scenario "
-             f"{', '.join(str(s) for s in BAR_SEEDS)}), sensor noise and light turbulence)", "",
+             f"{', '.join(str(s) for s in BAR_SEEDS)}), sensor noise with its per-episode "
+             f"biases and light turbulence, as in training; the benchmark card flies the noise "
+             f"without the biases)", "",
              f"Flown on {_plant_markdown(evaluated, card['env_id'])}.", "",
              "(held: survived inside the flight envelope, every envelope criterion passed)"]
     dvk = any("nmae_dvk_mean" in r for r in card["evaluation"])
