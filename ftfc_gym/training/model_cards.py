@@ -27,6 +27,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ftfc_gym.assessment.metrics import DVK_FLOOR_RAD
 from ftfc_gym.assessment.report import Report
 from ftfc_gym.controllers.agents import AGENTS, AGENTS_DIR
 from ftfc_gym.controllers.rl.policy import read_model_member
@@ -57,13 +58,11 @@ SINGLE_FAULT_RATE_SCENARIOS: tuple[str, ...] = ("stabiliser-runaway", "elevator-
                                                 "aileron-stuck", "rudder-hardover",
                                                 "hydraulic-loss-1-4", "engine-failure")
 
-_NMAE_BAR = 0.03
-"""The agents' tracking bar: nMAE <= 3 % on ``nominal`` (mean over 5 seeds)."""
-
-_ATTITUDE_NMAE_BAR = 0.08
-"""The attitude agent's tracking target: nMAE <= 8 % on ``nominal-attitude`` (mean over 5
-seeds, the campaigns' light turbulence and sensor noise; project target, where ``ndi-mpc``
-scores about 7 %)."""
+_NMAE_BARS: Mapping[str, float] = {"rate": 0.03, "attitude": 0.08}
+"""The agents' tracking bar per task: the largest mean nMAE over :data:`BAR_SEEDS` on the
+task's :data:`REFERENCE_SCENARIO`, in :data:`EVAL_ENV_KWARGS` (project targets: 3 % on
+``nominal``, where ``ndi-mpc`` scores about 2 %; 8 % on ``nominal-attitude``, where it scores
+about 7 %)."""
 
 LEGACY_OBSERVATION_REGIME = "privileged"
 """The regime of a training record that does not name one: before records named it, every
@@ -284,8 +283,9 @@ def _markdown(card: Mapping[str, Any]) -> str:
     dvk = any("nmae_dvk_mean" in r for r in card["evaluation"])
     if dvk:
         lines += ["", "nMAE (DvK): the mean nMAE under Dally & van Kampen (2022)'s definition "
-                      "(each error over the reference's range, at least 10 deg), the one their "
-                      "2.64 % is quoted under."]
+                      f"(each error over the reference's range, at least "
+                      f"{math.degrees(DVK_FLOOR_RAD):g} deg), the one their 2.64 % is quoted "
+                      "under."]
     lines += ["", "| scenario | passed | survived | held | nMAE mean | nMAE worst |"
               + (" nMAE (DvK) |" if dvk else ""), "|---|---|---|---|---|---|"
               + ("---|" if dvk else "")]
@@ -333,21 +333,19 @@ def _bars(recipe: Any, table: Sequence[Mapping[str, Any]], zero_nominal: float |
     by = {r["scenario"]: r for r in table}
     bars = []
     task = recipe.task
-    if task == "rate" and "nominal" in by and by["nominal"]["nmae_mean"] is not None:
-        v = by["nominal"]["nmae_mean"]
-        bars.append({"bar": "nMAE <= 3 % on nominal, mean over 5 seeds", "met": v <= _NMAE_BAR,
-                     "measured": f"{100 * v:.2f} %"})
-        if zero_nominal is not None:
-            bars.append({"bar": "beats trim hold (zero) on nominal", "met": v < zero_nominal,
-                         "measured": f"{100 * v:.2f} % vs zero {100 * zero_nominal:.2f} %"})
-    ref = by.get("nominal-attitude")
-    if task == "attitude" and ref is not None and ref["nmae_mean"] is not None:
-        v = ref["nmae_mean"]
+    scenario = REFERENCE_SCENARIO.get(task)
+    ref = by.get(scenario) if scenario is not None else None
+    if task in _NMAE_BARS and ref is not None and ref["nmae_mean"] is not None:
+        v, bar = ref["nmae_mean"], _NMAE_BARS[task]
         dvk = ref.get("nmae_dvk_mean")
         anchor = ("" if dvk is None else
                   f"; {100 * dvk:.2f} % under Dally & van Kampen's definition")
-        bars.append({"bar": "nMAE <= 8 % on nominal-attitude, mean over 5 seeds",
-                     "met": v <= _ATTITUDE_NMAE_BAR, "measured": f"{100 * v:.2f} %{anchor}"})
+        bars.append({"bar": f"nMAE <= {100 * bar:g} % on {scenario}, mean over "
+                            f"{len(BAR_SEEDS)} seeds",
+                     "met": v <= bar, "measured": f"{100 * v:.2f} %{anchor}"})
+        if task == "rate" and zero_nominal is not None:
+            bars.append({"bar": f"beats trim hold (zero) on {scenario}", "met": v < zero_nominal,
+                         "measured": f"{100 * v:.2f} % vs zero {100 * zero_nominal:.2f} %"})
     if task == "rate" and recipe.scenario == "random-faults":
         single = [r for r in table if r["scenario"] in SINGLE_FAULT_RATE_SCENARIOS]
         lost = [r["scenario"] for r in single if r["survived"] < r["episodes"]]
