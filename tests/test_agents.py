@@ -655,3 +655,26 @@ def test_a_shipped_record_names_the_cards_folder_not_the_run_folder(tmp_path):
     with zipfile.ZipFile(model) as archive:
         assert archive.read("data") == b"weights"
         assert json.loads(archive.read(MODEL_MEMBER)) == {"training": portable}
+
+
+def test_an_agent_card_gives_its_contract_a_v0_card_the_v0_contract(tmp_path, monkeypatch):
+    """Every shipped agent is on plant v1, so the v0 branch is tested on a card written here:
+    a v0 card (or one that names no plant) flies the paper's surfaces and the privileged
+    observation; a v1 card its own contract keys and nothing else of its keywords."""
+    import ftfc_gym.controllers.agents as agents
+
+    monkeypatch.setattr(agents, "AGENTS_DIR", tmp_path)
+    folder = tmp_path / "sac-attitude"
+    folder.mkdir()
+    (folder / "model.zip").write_bytes(b"")
+    for card, contract in (
+            ({"plant_version": "v0"}, dict(agents.V0_CONTRACT)),
+            ({}, dict(agents.V0_CONTRACT)),
+            ({"plant_version": "v1", "env_kwargs": {"control_dt": 0.1, "sensor_noise": True}},
+             {"control_dt": 0.1}),
+            ({"plant_version": "v1"}, {})):
+        (folder / "card.json").write_text(json.dumps(card))
+        assert agents.shipped_contract("sac-attitude") == contract
+    (folder / "card.json").unlink()
+    with pytest.raises(ValueError, match="shipped without its card.json"):
+        agents.shipped_contract("sac-attitude")

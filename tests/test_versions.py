@@ -16,7 +16,7 @@ import pytest
 import ftfc_gym
 from ftfc_gym.aircraft import plant_sources as ps
 from ftfc_gym.aircraft.plant_model import DEFAULT_PLANT_VERSION, PlantModel
-from ftfc_gym.controllers.agents import AGENTS_DIR, V0_CONTRACT, agent_path, shipped_agents
+from ftfc_gym.controllers.agents import AGENTS_DIR, agent_path, shipped_agents
 from ftfc_gym.controllers.rl import versions as rv
 from ftfc_gym.errors import UserInputError
 from ftfc_gym.evaluation import EvaluationJob, run_jobs
@@ -297,18 +297,29 @@ def test_a_user_checkpoint_warns_from_its_training_record(tmp_path):
                                _stub_env("v0"))
 
 
-def test_binding_a_shipped_agent_to_a_v1_env_warns_once():
+_AGENT = "sac-rate-nominal"
+
+
+def _other_plant(name: str) -> tuple[str, str]:
+    """Agent ``name``'s training plant (its card's) and the other plant version."""
+    trained = json.loads((AGENTS_DIR / name / "card.json").read_text())["plant_version"]
+    return trained, "v0" if trained == "v1" else "v1"
+
+
+def test_binding_a_shipped_agent_to_another_plant_warns_once():
     import gymnasium as gym
 
     import ftfc_gym.envs  # noqa: F401
+    from ftfc_gym.controllers.agents import shipped_contract
     from ftfc_gym.controllers.registry import make_policy
 
-    env = gym.make(RATE, plant_version="v1", **V0_CONTRACT)  # the agent's contract
+    trained, other = _other_plant(_AGENT)
+    env = gym.make(RATE, plant_version=other, **shipped_contract(_AGENT))  # its contract
     try:
         with pytest.warns(rv.PlantVersionWarning) as caught:
-            make_policy("sac-rate-nominal", env)
+            make_policy(_AGENT, env)
         assert [str(w.message) for w in caught] == [
-            "sac-rate-nominal was trained on plant v0; this env flies plant v1"]
+            f"{_AGENT} was trained on plant {trained}; this env flies plant {other}"]
     finally:
         env.close()
 
@@ -389,11 +400,13 @@ def test_a_campaign_says_the_plant_mismatch_once_not_once_per_worker(capfd):
     in the first seconds of ``agents refresh``); the parent now says it once."""
     import ftfc_gym
 
+    trained, other = _other_plant(_AGENT)
     capfd.readouterr()
     with pytest.warns(rv.PlantVersionWarning) as caught:
-        ftfc_gym.evaluate("sac-rate-nominal", scenario="nominal", episodes=3, seed=0,
-                          workers=2, env_kwargs={"duration_s": 0.5}, progress=False)
+        ftfc_gym.evaluate(_AGENT, scenario="nominal", episodes=3, seed=0, workers=2,
+                          env_kwargs={"duration_s": 0.5, "plant_version": other},
+                          progress=False)
     assert [str(w.message) for w in caught] == [
-        "sac-rate-nominal was trained on plant v0; this env flies plant v1"]
+        f"{_AGENT} was trained on plant {trained}; this env flies plant {other}"]
     err = capfd.readouterr().err  # the workers' stderr
     assert "PlantVersionWarning" not in err, err
