@@ -1,7 +1,11 @@
 """The card's breaking-point table: each policy's breaking severity per graded failure kind.
 
-    python benchmarks/breaking_points.py [--policies ndi-mpc,ndi-pinv,conventional]
-        [--episodes 5] [--seed 0] [--env-kwargs JSON] --out DIR
+    python benchmarks/breaking_points.py [--policies P1,P2,...] [--episodes 5] [--seed 0]
+        [--env-kwargs JSON] --out DIR
+
+The default policies are the card's: every built-in controller and the shipped rate agents that
+read the FDI report (the swept scenarios are rate-task scenarios with the report; the agents
+trained without it fly only the card's scenarios without one).
 
 For every policy and every failure kind of :data:`KINDS` (one catalogue scenario each) this
 runs ``ftfc-gym sweep --over severity`` (:func:`ftfc_gym.evaluation.sweep.sweep`), its JSON in
@@ -36,12 +40,16 @@ KINDS: dict[str, str] = {
 }
 """Failure kind -> the catalogue scenario swept for it."""
 
+POLICIES = ("ndi-mpc", "ndi-mpc-id", "indi", "ndi-pinv", "conventional", "zero",
+            "sac-rate-faults", "sac-rate-nominal", "ppo-rate")
+"""The policies the card's table sweeps (see the module docstring)."""
+
 
 def main(argv: list[str] | None = None) -> int:
     """Run the sweeps and write the table; the exit status."""
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policies", default="ndi-mpc,ndi-pinv,conventional")
+    ap.add_argument("--policies", default=",".join(POLICIES))
     ap.add_argument("--episodes", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--env-kwargs", default=None, metavar="JSON")

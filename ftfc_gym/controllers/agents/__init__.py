@@ -173,7 +173,7 @@ AGENTS: Mapping[str, AgentRecipe] = MappingProxyType({r.name: r for r in (
                             "only)"),
     AgentRecipe("sac-attitude", "sac", "sbx", _ATT, "random-attitude",
                 {**_NOISY, "duration_s": 30, "control_dt": 0.1, "reward": _attitude_reward()},
-                timesteps=500_000, hyperparams=dict(_SAC_ATTITUDE),
+                timesteps=400_000, seed=1, hyperparams=dict(_SAC_ATTITUDE),
                 description="SAC (SBX) on the attitude task, random attitude references "
                             "without faults, surface-rate actions at a 0.1-s control step, "
                             "sees the FDI report"),
