@@ -192,6 +192,43 @@ def test_yaw_sideslip_gain_adds_sideslip_feedback_to_the_rudders_only():
                                    sas.config).bind(without_beta)
 
 
+def test_observation_channels_select_keys_and_channels_in_layout_order():
+    from ftfc_gym.envs.layout import observation_layout
+
+    lay = observation_layout("attitude")
+    full = ObservationActionTransform.from_layout(lay, TransformConfig())
+    sel = ("effectors", "state:r", "err_attitude", "state:p")
+    t = ObservationActionTransform.from_layout(lay, TransformConfig(observation_channels=sel))
+    want = [kc for kc in full.channels
+            if kc[0] in ("effectors", "err_attitude") or kc in (("state", "p"), ("state", "r"))]
+    assert list(t.channels) == want and t.size == 2 + 3 + len(lay.keys["effectors"])
+    # the kept channels carry the full transform's scaling, value for value
+    idx = [full.channels.index(kc) for kc in t.channels]
+    rng = np.random.default_rng(0)
+    obs = {k: rng.normal(size=len(v)) for k, v in lay.keys.items()}
+    np.testing.assert_array_equal(t.observation(obs), full.observation(obs)[idx])
+    # stored with the model as a JSON list and read back as the same selection
+    back = ObservationActionTransform.from_dict(json.loads(json.dumps(t.to_dict())))
+    assert back.config.observation_channels == sel and back.channels == t.channels
+    old = full.to_dict()
+    del old["config"]["observation_channels"]
+    assert ObservationActionTransform.from_dict(old).config.observation_channels == ()
+    # the wrapper takes the selection as a keyword (rl-zoo3's env_wrapper entries)
+    env = ScaledObservationAction(gym.make("ftfc_gym/B747-AttitudeTracking-v1"),
+                                  observation_channels=list(sel))
+    mine = ObservationActionTransform.from_layout(env.unwrapped.layout,
+                                                  TransformConfig(observation_channels=sel))
+    assert env.observation_space.shape == (mine.size,) and env.channels == mine.channels
+    assert {k for k, _ in env.channels} == {"state", "effectors", "err_attitude"}
+    for bad, match in ((["nope"], "no observation key 'nope'"),
+                       (["state:psi"], "has no channel 'psi'"),
+                       (["state:p", "state:p"], "repeated"),
+                       ("state:p", "sequence of observation keys"),
+                       ([3], "sequence of observation keys")):
+        with pytest.raises(ValueError, match=match):
+            ScaledObservationAction(env.env, observation_channels=bad)
+
+
 def test_scaled_keyword_is_checked():
     with pytest.raises(ValueError, match="scaled must be"):
         gym.make(RATE, scaled="yes")
@@ -259,7 +296,7 @@ def test_a_run_checkpointed_before_a_new_transform_field_resumes(tmp_path):
     run(64)
     state_file = out / "checkpoint" / "state.json"
     state = json.loads(state_file.read_text())
-    for key in ("action_mixing", "action_expo", "yaw_sideslip_gain"):
+    for key in ("action_mixing", "action_expo", "yaw_sideslip_gain", "observation_channels"):
         del state["record"]["settings"]["transform"][key]
     state_file.write_text(json.dumps(state))
     run(128)

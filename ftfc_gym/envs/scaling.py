@@ -161,6 +161,14 @@ class TransformConfig(FromDict):
             to spare a learner the rudder-aileron coordination of a bank reversal (measured in
             docs/rl-baselines.md: -10 for the 747; it did not make an attitude agent better).
             Needs ``action_mixing="axes"``; still a pure function of the observation.
+        observation_channels: which observation channels the network sees: ``()`` (the
+            default) every channel but :data:`DROPPED_CHANNELS`; otherwise selectors, each an
+            observation key (``"err_attitude"``: every channel of that key) or one channel as
+            ``"key:channel"`` (``"state:p"``). The vector keeps the layout's order whatever the
+            selectors' order. A compact observation of tracking errors, body rates and surface
+            positions is the one of Dally & van Kampen (2022); the full one also carries the
+            FDI report, the trim and the air data. A selector that matches nothing in the
+            layout raises when the transform is built.
     """
 
     action_offset: str = "trim"
@@ -169,8 +177,18 @@ class TransformConfig(FromDict):
     action_mixing: str = "none"
     action_expo: float = 0.0
     yaw_sideslip_gain: float = 0.0
+    observation_channels: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        sel = self.observation_channels
+        if isinstance(sel, str) or not isinstance(sel, Sequence) or not all(
+                isinstance(x, str) and x and x.count(":") <= 1 for x in sel):
+            raise ValueError(f"observation_channels must be a sequence of observation keys or "
+                             f"'key:channel' selectors (e.g. ['state:p', 'err_attitude']; empty: "
+                             f"every channel), got {sel!r}")
+        if len(set(sel)) != len(sel):
+            raise ValueError(f"observation_channels has repeated selectors: {list(sel)}")
+        object.__setattr__(self, "observation_channels", tuple(sel))
         if not isinstance(self.action_offset, str) or self.action_offset not in _ACTION_OFFSETS:
             raise ValueError(f"unknown action_offset {self.action_offset!r}; valid: "
                              f"{list(_ACTION_OFFSETS)}")
@@ -196,6 +214,28 @@ class TransformConfig(FromDict):
                 raise ValueError(f"{name} must be a number in ({low:g}, {high:g}], got "
                                  f"{value!r}")
 
+
+
+def _selected(layout: Any, selectors: Sequence[str]) -> set[tuple[str, str]] | None:
+    """The ``(key, channel)`` pairs ``selectors`` name in ``layout`` (None: no selection).
+
+    Raises:
+        ValueError: a selector names a key or channel the layout does not have.
+    """
+    if not selectors:
+        return None
+    keep: set[tuple[str, str]] = set()
+    for sel in selectors:
+        key, sep, channel = sel.partition(":")
+        names = tuple(c for c in layout.keys.get(key, ()) if c not in DROPPED_CHANNELS)
+        if not names:
+            raise ValueError(f"observation_channels: no observation key {key!r} (in "
+                             f"{sel!r}); valid keys: {list(layout.keys)}")
+        if sep and channel not in names:
+            raise ValueError(f"observation_channels: key {key!r} has no channel {channel!r}; "
+                             f"valid: {list(names)}")
+        keep.update((key, c) for c in names if not sep or c == channel)
+    return keep
 
 
 def _channel_scaling(channel: str, low: float, high: float) -> tuple[float, float]:
@@ -253,10 +293,11 @@ class ObservationActionTransform:
             if key not in layout.keys:
                 raise ValueError(f"the observation layout has no {key!r} key; it is needed "
                                  f"for the action effectors and the trim")
+        keep = _selected(layout, config.observation_channels)
         channels, offsets, scales = [], [], []
         for key, names in layout.keys.items():
             for i, c in enumerate(names):
-                if c in DROPPED_CHANNELS:
+                if c in DROPPED_CHANNELS or (keep is not None and (key, c) not in keep):
                     continue
                 off, sc = _channel_scaling(c, float(layout.low[key][i]),
                                            float(layout.high[key][i]))

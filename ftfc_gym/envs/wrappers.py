@@ -33,7 +33,7 @@ class ScaledObservationAction(gym.Wrapper):
     Args:
         env: an ftfc-gym env (anything whose ``unwrapped.layout`` is an observation layout).
         action_offset, action_scale, obs_clip, action_mixing, action_expo,
-            yaw_sideslip_gain: the
+            yaw_sideslip_gain, observation_channels: the
             :class:`TransformConfig` fields (keywords so that rl-zoo3's ``env_wrapper``
             entries can set them).
         transform: a ready transform (e.g. read from a trained model) instead of the fields.
@@ -46,6 +46,7 @@ class ScaledObservationAction(gym.Wrapper):
     def __init__(self, env: gym.Env, action_offset: str = "trim", action_scale: float = 0.5,
                  obs_clip: float = 10.0, action_mixing: str = "none", action_expo: float = 0.0,
                  yaw_sideslip_gain: float = 0.0,
+                 observation_channels: tuple[str, ...] | list[str] = (),
                  transform: ObservationActionTransform | None = None) -> None:
         super().__init__(env)
         layout = getattr(env.unwrapped, "layout", None)
@@ -54,7 +55,9 @@ class ScaledObservationAction(gym.Wrapper):
                             f"unwrapped.layout), got {type(env.unwrapped).__name__}")
         if transform is None:
             config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing,
-                                     action_expo, yaw_sideslip_gain)
+                                     action_expo, yaw_sideslip_gain,
+                                     (observation_channels if isinstance(observation_channels, str)
+                                      else tuple(observation_channels)))
             transform = ObservationActionTransform.from_layout(layout, config)
         self.transform = transform.bind(layout)
         self.channels = self.transform.channels
