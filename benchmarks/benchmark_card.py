@@ -22,14 +22,17 @@ import shutil
 import time
 from pathlib import Path
 
-from ftfc_gym.evaluation.benchmark_card import cell_stats, load_results, separating_scenarios
+from ftfc_gym.evaluation.benchmark_card import (
+    CARD_POLICIES,
+    cell_stats,
+    load_results,
+    separating_scenarios,
+)
 from ftfc_gym.evaluation.compare import compare, fixed_scenarios
 from ftfc_gym.evaluation.provenance import machine
 
-POLICIES = ("ndi-mpc", "ndi-mpc-id", "indi", "ndi-pinv", "conventional", "zero",
-            "sac-rate-faults", "sac-rate-nominal", "sac-rate-faults-nofdi", "ppo-rate",
-            "ppo-rate-nofdi", "sac-attitude")
-"""Every built-in controller and every shipped agent (an agent flies its own task only)."""
+POLICIES = CARD_POLICIES
+"""The card's policies (:data:`~ftfc_gym.evaluation.benchmark_card.CARD_POLICIES`)."""
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -22,6 +22,7 @@ import json
 import sys
 from pathlib import Path
 
+from ftfc_gym.evaluation.benchmark_card import sweep_policies
 from ftfc_gym.evaluation.sweep import (
     breaking_point_markdown,
     breaking_point_table,
@@ -40,8 +41,7 @@ KINDS: dict[str, str] = {
 }
 """Failure kind -> the catalogue scenario swept for it."""
 
-POLICIES = ("ndi-mpc", "ndi-mpc-id", "indi", "ndi-pinv", "conventional", "zero",
-            "sac-rate-faults", "sac-rate-nominal", "ppo-rate")
+POLICIES = sweep_policies()
 """The policies the card's table sweeps (see the module docstring)."""
 
 

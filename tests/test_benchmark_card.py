@@ -16,6 +16,8 @@ import pytest
 from ftfc_gym.assessment import load_criteria
 from ftfc_gym.assessment import metrics as m
 from ftfc_gym.evaluation.benchmark_card import (
+    CARD_POLICIES,
+    sweep_policies,
     card_markdown,
     cell_differences,
     cell_stats,
@@ -161,6 +163,22 @@ def _record(policy: str, scenario: str, passed: list[bool], nmae: list[float]) -
     return {"policy": policy, "scenario": scenario, "episodes": eps,
             "provenance": {"policy": {"config": cfg}, "assessment_task": "rate",
                            "env_kwargs": {}}}
+
+
+def test_the_card_flies_every_policy_and_sweeps_those_of_the_rate_task_with_the_report():
+    from ftfc_gym.controllers.agents import AGENTS, shipped_agents
+    from ftfc_gym.controllers.policy_spec import BUILTINS
+
+    assert set(CARD_POLICIES) == (set(BUILTINS) - {"ndi-pinv-id"}) | set(shipped_agents())
+    assert len(set(CARD_POLICIES)) == len(CARD_POLICIES)
+    swept = sweep_policies()
+    assert set(BUILTINS) - {"ndi-pinv-id"} <= set(swept)
+    for name in shipped_agents():
+        flies_the_swept_scenarios = (AGENTS[name].env_id == "ftfc_gym/B747-RateTracking-v1"
+                                     and AGENTS[name].sees_fdi)
+        assert (name in swept) == flies_the_swept_scenarios, name
+    assert {"sac-rate-faults-nofdi", "ppo-rate-nofdi", "sac-attitude"}.isdisjoint(swept)
+    assert list(swept) == [p for p in CARD_POLICIES if p in swept]  # the card's order
 
 
 def test_card_matrix_pass_rates_and_separation(tmp_path):

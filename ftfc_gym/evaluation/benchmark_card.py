@@ -25,6 +25,7 @@ from typing import Any
 
 __all__ = [
     "CARD_METRICS",
+    "CARD_POLICIES",
     "CellStats",
     "MetricStats",
     "card_heatmap",
@@ -41,8 +42,29 @@ __all__ = [
     "separating_scenarios",
     "separation_targets",
     "spread_table",
+    "sweep_policies",
     "write_card",
 ]
+
+CARD_POLICIES: tuple[str, ...] = (
+    "ndi-mpc", "ndi-mpc-id", "indi", "ndi-pinv", "conventional", "zero",
+    "sac-rate-faults", "sac-rate-nominal", "sac-rate-faults-nofdi", "ppo-rate",
+    "ppo-rate-nofdi", "sac-attitude")
+"""The card's policies, in its column order: every built-in controller but ``ndi-pinv-id`` (the
+pseudo-inverse twin of ``ndi-mpc-id``, which isolates the identification's effect in
+``docs/identification.md``) and every shipped agent (an agent flies its own task only)."""
+
+
+def sweep_policies(policies: Sequence[str] = CARD_POLICIES) -> tuple[str, ...]:
+    """Those of ``policies`` the card's breaking-point table sweeps: every built-in controller
+    and the shipped agents of the rate task that read the FDI report (the swept scenarios are
+    rate-task scenarios with the report; an agent trained without it flies only the card's
+    scenarios without one, an attitude agent only its task's)."""
+    from ftfc_gym.controllers.agents import AGENTS
+
+    rate_env = "ftfc_gym/B747-RateTracking-v1"
+    return tuple(p for p in policies if p not in AGENTS
+                 or (AGENTS[p].env_id == rate_env and AGENTS[p].sees_fdi))
 
 #: Metrics aggregated per cell: key of the episode's ``metrics`` -> (label, display factor,
 #: unit).
