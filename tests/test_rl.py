@@ -192,6 +192,33 @@ def test_yaw_sideslip_gain_adds_sideslip_feedback_to_the_rudders_only():
                                    sas.config).bind(without_beta)
 
 
+def test_yaw_roll_gain_moves_the_rudders_with_the_roll_output():
+    from ftfc_gym.aircraft.effectors import effector
+    from ftfc_gym.envs.layout import observation_layout
+
+    lay = observation_layout("attitude")
+    cfg = dict(action_scale=0.5, action_mixing="axes", action_offset="previous")
+    plain = ObservationActionTransform.from_layout(lay, TransformConfig(**cfg))
+    ari = ObservationActionTransform.from_layout(lay, TransformConfig(**cfg, yaw_roll_gain=0.4))
+    obs = {"last_action": np.zeros(len(ari.effectors)), "trim_action": np.zeros(len(ari.effectors))}
+    u = np.array([0.5, -0.2, 0.1])
+    diff = ari.env_action(u, obs) - plain.env_action(u, obs)
+    for i, name in enumerate(ari.effectors):
+        want = 0.5 * 0.4 * 0.5 if effector(name).group == "rudder" else 0.0
+        assert diff[i] == pytest.approx(want, abs=1e-7), name
+    # no roll output, no crossfeed; stored with the model and read back
+    np.testing.assert_array_equal(ari.env_action([0.0, -0.2, 0.1], obs),
+                                  plain.env_action([0.0, -0.2, 0.1], obs))
+    back = ObservationActionTransform.from_dict(json.loads(json.dumps(ari.to_dict())))
+    assert back.config.yaw_roll_gain == 0.4
+    np.testing.assert_array_equal(back.bind(lay).env_action(u, obs), ari.env_action(u, obs))
+    with pytest.raises(ValueError, match="needs action_mixing='axes'"):
+        TransformConfig(yaw_roll_gain=0.4)
+    for bad in (float("nan"), 11.0, True, "0.4"):
+        with pytest.raises(ValueError, match="yaw_roll_gain"):
+            TransformConfig(action_mixing="axes", yaw_roll_gain=bad)
+
+
 def test_observation_channels_select_keys_and_channels_in_layout_order():
     from ftfc_gym.envs.layout import observation_layout
 
@@ -296,7 +323,8 @@ def test_a_run_checkpointed_before_a_new_transform_field_resumes(tmp_path):
     run(64)
     state_file = out / "checkpoint" / "state.json"
     state = json.loads(state_file.read_text())
-    for key in ("action_mixing", "action_expo", "yaw_sideslip_gain", "observation_channels"):
+    for key in ("action_mixing", "action_expo", "yaw_sideslip_gain", "observation_channels",
+                "yaw_roll_gain"):
         del state["record"]["settings"]["transform"][key]
     state_file.write_text(json.dumps(state))
     run(128)

@@ -89,7 +89,7 @@ AXES: tuple[str, ...] = ("roll", "pitch", "yaw")
 _AXIS_OF_GROUP = {"aileron": 0, "spoiler": 0, "elevator": 1, "stabiliser": 1, "rudder": 2}
 
 
-def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
+def axis_mixing(effectors: Sequence[str], yaw_roll_gain: float = 0.0) -> np.ndarray:
     """The ``(n_effectors, 3)`` matrix from (roll, pitch, yaw) network outputs to effectors.
 
     Ailerons follow roll, with opposite signs on the two wings (``side``); the flight
@@ -98,9 +98,11 @@ def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
     stay retracted at the clip of :meth:`ObservationActionTransform.env_action`); elevators and
     the stabiliser follow pitch (the stabiliser at its own, much lower, rate limit: it is the
     only pitch effector left when the elevators float); rudders follow yaw; every other
-    effector (flaps, engines) gets zero and stays at its offset. Each row has at most one
+    effector (flaps, engines) gets zero and stays at its offset. Without ``yaw_roll_gain`` each
+    row has at most one
     non-zero entry, of magnitude one, so an axis output of 1 moves each of its surfaces by
-    ``action_scale`` of its half travel.
+    ``action_scale`` of its half travel. ``yaw_roll_gain`` adds the roll output to the
+    rudders' rows with that weight (:class:`TransformConfig`'s aileron-rudder interconnect).
 
     Raises:
         ValueError: an axis has no effector in ``effectors``.
@@ -115,6 +117,8 @@ def axis_mixing(effectors: Sequence[str]) -> np.ndarray:
             # a positive roll output puts the right aileron trailing edge down and raises
             # the left wing's spoilers: both lower the left wing (sign measured in tests)
             m[i, axis] = {"aileron": float(e.side), "spoiler": -float(e.side)}.get(e.group, 1.0)
+            if e.group == "rudder" and yaw_roll_gain:
+                m[i, AXES.index("roll")] = yaw_roll_gain
     empty = [AXES[j] for j in range(len(AXES)) if not np.any(m[:, j])]
     if empty:
         raise ValueError(f"action_mixing='axes' needs effectors on every axis; none drive "
@@ -161,6 +165,13 @@ class TransformConfig(FromDict):
             to spare a learner the rudder-aileron coordination of a bank reversal (measured in
             docs/rl-baselines.md: -10 for the 747; it did not make an attitude agent better).
             Needs ``action_mixing="axes"``; still a pure function of the observation.
+        yaw_roll_gain: an aileron-rudder interconnect in the axis mixing: the rudders also
+            follow the roll output, ``gain`` times as far as the yaw output moves them (with
+            rate actions, each rudder's deflection from its offset follows ``gain`` times the
+            roll axis's, the fixed crossfeed with which an airliner's yaw channel meets the
+            sideslip a roll brings; e.g. Stevens, Lewis & Johnson 2016, lateral-directional
+            augmentation). 0 (the default) adds nothing. Needs ``action_mixing="axes"``; a
+            pure function of the network output.
         observation_channels: which observation channels the network sees: ``()`` (the
             default) every channel but :data:`DROPPED_CHANNELS`; otherwise selectors, each an
             observation key (``"err_attitude"``: every channel of that key) or one channel as
@@ -178,6 +189,7 @@ class TransformConfig(FromDict):
     action_expo: float = 0.0
     yaw_sideslip_gain: float = 0.0
     observation_channels: tuple[str, ...] = ()
+    yaw_roll_gain: float = 0.0
 
     def __post_init__(self) -> None:
         sel = self.observation_channels
@@ -207,6 +219,15 @@ class TransformConfig(FromDict):
         if gain and self.action_mixing != "axes":
             raise ValueError(f"yaw_sideslip_gain={gain!r} needs action_mixing='axes' (it adds "
                              f"to the yaw axis), got action_mixing={self.action_mixing!r}")
+        ari = self.yaw_roll_gain
+        if (isinstance(ari, bool) or not isinstance(ari, int | float)
+                or not -10.0 <= ari <= 10.0):
+            raise ValueError(f"yaw_roll_gain must be a number in [-10, 10] (rudder travel per "
+                             f"unit of the roll output), got {ari!r}")
+        if ari and self.action_mixing != "axes":
+            raise ValueError(f"yaw_roll_gain={ari!r} needs action_mixing='axes' (it mixes the "
+                             f"roll axis into the rudders), got "
+                             f"action_mixing={self.action_mixing!r}")
         for name, value, low, high in (("action_scale", self.action_scale, 0.0, 2.0),
                                        ("obs_clip", self.obs_clip, 0.0, 1e6)):
             if (isinstance(value, bool) or not isinstance(value, int | float)
@@ -278,7 +299,8 @@ class ObservationActionTransform:
         self.config = config
         self._groups: list[tuple[str, np.ndarray]] | None = None
         self._inv = 1.0 / self.scales
-        self._mix = (axis_mixing(self.effectors) if config.action_mixing == "axes" else None)
+        self._mix = (axis_mixing(self.effectors, float(config.yaw_roll_gain))
+                     if config.action_mixing == "axes" else None)
         self._sideslip: tuple[str, int, np.ndarray] | None = None  # key, index, rudder column
 
     # -- construction and serialisation

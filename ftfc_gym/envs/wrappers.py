@@ -33,7 +33,7 @@ class ScaledObservationAction(gym.Wrapper):
     Args:
         env: an ftfc-gym env (anything whose ``unwrapped.layout`` is an observation layout).
         action_offset, action_scale, obs_clip, action_mixing, action_expo,
-            yaw_sideslip_gain, observation_channels: the
+            yaw_sideslip_gain, observation_channels, yaw_roll_gain: the
             :class:`TransformConfig` fields (keywords so that rl-zoo3's ``env_wrapper``
             entries can set them).
         transform: a ready transform (e.g. read from a trained model) instead of the fields.
@@ -47,6 +47,7 @@ class ScaledObservationAction(gym.Wrapper):
                  obs_clip: float = 10.0, action_mixing: str = "none", action_expo: float = 0.0,
                  yaw_sideslip_gain: float = 0.0,
                  observation_channels: tuple[str, ...] | list[str] = (),
+                 yaw_roll_gain: float = 0.0,
                  transform: ObservationActionTransform | None = None) -> None:
         super().__init__(env)
         layout = getattr(env.unwrapped, "layout", None)
@@ -57,7 +58,7 @@ class ScaledObservationAction(gym.Wrapper):
             config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing,
                                      action_expo, yaw_sideslip_gain,
                                      (observation_channels if isinstance(observation_channels, str)
-                                      else tuple(observation_channels)))
+                                      else tuple(observation_channels)), yaw_roll_gain)
             transform = ObservationActionTransform.from_layout(layout, config)
         self.transform = transform.bind(layout)
         self.channels = self.transform.channels
