@@ -17,7 +17,6 @@ from ftfc_gym.assessment import load_criteria
 from ftfc_gym.assessment import metrics as m
 from ftfc_gym.evaluation.benchmark_card import (
     CARD_POLICIES,
-    sweep_policies,
     card_markdown,
     cell_differences,
     cell_stats,
@@ -25,6 +24,7 @@ from ftfc_gym.evaluation.benchmark_card import (
     separating_scenarios,
     separation_targets,
     spread_table,
+    sweep_policies,
     write_card,
 )
 from ftfc_gym.evaluation.compare import (
