@@ -99,10 +99,10 @@ def axis_mixing(effectors: Sequence[str], yaw_roll_gain: float = 0.0) -> np.ndar
     the stabiliser follow pitch (the stabiliser at its own, much lower, rate limit: it is the
     only pitch effector left when the elevators float); rudders follow yaw; every other
     effector (flaps, engines) gets zero and stays at its offset. Without ``yaw_roll_gain`` each
-    row has at most one
-    non-zero entry, of magnitude one, so an axis output of 1 moves each of its surfaces by
-    ``action_scale`` of its half travel. ``yaw_roll_gain`` adds the roll output to the
-    rudders' rows with that weight (:class:`TransformConfig`'s aileron-rudder interconnect).
+    row has at most one non-zero entry, of magnitude one, so an axis output of 1 moves each of
+    its surfaces by ``action_scale`` of its half travel. ``yaw_roll_gain`` adds the roll
+    output to the rudders' rows with that weight (:class:`TransformConfig`'s aileron-rudder
+    interconnect).
 
     Raises:
         ValueError: an axis has no effector in ``effectors``.
@@ -170,8 +170,10 @@ class TransformConfig(FromDict):
             rate actions, each rudder's deflection from its offset follows ``gain`` times the
             roll axis's, the fixed crossfeed with which an airliner's yaw channel meets the
             sideslip a roll brings; e.g. Stevens, Lewis & Johnson 2016, lateral-directional
-            augmentation). 0 (the default) adds nothing. Needs ``action_mixing="axes"``; a
-            pure function of the network output.
+            augmentation). 0 (the default) adds nothing; positive values coordinate a roll
+            of the 747 (measured in docs/rl-baselines.md; at 1 it did not make an attitude
+            agent better). Needs ``action_mixing="axes"``; a pure function of the network
+            output.
         observation_channels: which observation channels the network sees: ``()`` (the
             default) every channel but :data:`DROPPED_CHANNELS`; otherwise selectors, each an
             observation key (``"err_attitude"``: every channel of that key) or one channel as
