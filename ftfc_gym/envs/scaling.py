@@ -190,7 +190,7 @@ class TransformConfig(FromDict):
     action_mixing: str = "none"
     action_expo: float = 0.0
     yaw_sideslip_gain: float = 0.0
-    observation_channels: tuple[str, ...] = ()
+    observation_channels: Sequence[str] = ()  # stored as a tuple
     yaw_roll_gain: float = 0.0
 
     def __post_init__(self) -> None:
@@ -213,23 +213,19 @@ class TransformConfig(FromDict):
         if (isinstance(expo, bool) or not isinstance(expo, int | float)
                 or not 0.0 <= expo < 1.0):
             raise ValueError(f"action_expo must be a number in [0, 1), got {expo!r}")
-        gain = self.yaw_sideslip_gain
-        if (isinstance(gain, bool) or not isinstance(gain, int | float)
-                or not -100.0 <= gain <= 100.0):  # NaN fails the comparison too
-            raise ValueError(f"yaw_sideslip_gain must be a number in [-100, 100] (normalised "
-                             f"action per rad of sideslip), got {gain!r}")
-        if gain and self.action_mixing != "axes":
-            raise ValueError(f"yaw_sideslip_gain={gain!r} needs action_mixing='axes' (it adds "
-                             f"to the yaw axis), got action_mixing={self.action_mixing!r}")
-        ari = self.yaw_roll_gain
-        if (isinstance(ari, bool) or not isinstance(ari, int | float)
-                or not -10.0 <= ari <= 10.0):
-            raise ValueError(f"yaw_roll_gain must be a number in [-10, 10] (rudder travel per "
-                             f"unit of the roll output), got {ari!r}")
-        if ari and self.action_mixing != "axes":
-            raise ValueError(f"yaw_roll_gain={ari!r} needs action_mixing='axes' (it mixes the "
-                             f"roll axis into the rudders), got "
-                             f"action_mixing={self.action_mixing!r}")
+        for name, value, bound, unit, what in (
+                ("yaw_sideslip_gain", self.yaw_sideslip_gain, 100.0,
+                 "normalised action per rad of sideslip", "it adds to the yaw axis"),
+                ("yaw_roll_gain", self.yaw_roll_gain, 10.0,
+                 "rudder travel per unit of the roll output",
+                 "it mixes the roll axis into the rudders")):
+            if (isinstance(value, bool) or not isinstance(value, int | float)
+                    or not -bound <= value <= bound):  # NaN fails the comparison too
+                raise ValueError(f"{name} must be a number in [{-bound:g}, {bound:g}] ({unit}), "
+                                 f"got {value!r}")
+            if value and self.action_mixing != "axes":
+                raise ValueError(f"{name}={value!r} needs action_mixing='axes' ({what}), got "
+                                 f"action_mixing={self.action_mixing!r}")
         for name, value, low, high in (("action_scale", self.action_scale, 0.0, 2.0),
                                        ("obs_clip", self.obs_clip, 0.0, 1e6)):
             if (isinstance(value, bool) or not isinstance(value, int | float)

@@ -57,8 +57,7 @@ class ScaledObservationAction(gym.Wrapper):
         if transform is None:
             config = TransformConfig(action_offset, action_scale, obs_clip, action_mixing,
                                      action_expo, yaw_sideslip_gain,
-                                     (observation_channels if isinstance(observation_channels, str)
-                                      else tuple(observation_channels)), yaw_roll_gain)
+                                     observation_channels, yaw_roll_gain)
             transform = ObservationActionTransform.from_layout(layout, config)
         self.transform = transform.bind(layout)
         self.channels = self.transform.channels

@@ -61,10 +61,10 @@ def sweep_policies(policies: Sequence[str] = CARD_POLICIES) -> tuple[str, ...]:
     rate-task scenarios with the report; an agent trained without it flies only the card's
     scenarios without one, an attitude agent only its task's)."""
     from ftfc_gym.controllers.agents import AGENTS
+    from ftfc_gym.envs import ENV_KWARGS
 
-    rate_env = "ftfc_gym/B747-RateTracking-v1"
     return tuple(p for p in policies if p not in AGENTS
-                 or (AGENTS[p].env_id == rate_env and AGENTS[p].sees_fdi))
+                 or (ENV_KWARGS[AGENTS[p].env_id]["task"] == "rate" and AGENTS[p].sees_fdi))
 
 #: Metrics aggregated per cell: key of the episode's ``metrics`` -> (label, display factor,
 #: unit).
